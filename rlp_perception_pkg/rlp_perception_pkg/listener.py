@@ -1,0 +1,27 @@
+"""A minimal listener: logs std_msgs/String from /chatter (placeholder until perception_node)."""
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+
+class Listener(Node):
+
+    def __init__(self):
+        super().__init__('listener')
+        self._sub = self.create_subscription(String, 'chatter', self._on_message, 10)
+
+    def _on_message(self, msg):
+        self.get_logger().info(f'I heard: "{msg.data}"')
+
+
+def main(args=None):
+    try:
+        with rclpy.init(args=args):
+            rclpy.spin(Listener())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+if __name__ == '__main__':
+    main()

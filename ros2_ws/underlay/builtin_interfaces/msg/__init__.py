@@ -1,0 +1,4 @@
+"""The builtin_interfaces messages, built from the .msg files beside this module."""
+from rlp_underlay.interfaces import export
+
+export(globals())

@@ -1,0 +1,3 @@
+# The status of several components of a robot.
+std_msgs/Header header
+DiagnosticStatus[] status

@@ -1,0 +1,4 @@
+# The position of a point in free space.
+float64 x
+float64 y
+float64 z

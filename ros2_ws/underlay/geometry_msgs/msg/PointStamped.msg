@@ -1,0 +1,3 @@
+# A Point with reference coordinate frame and timestamp.
+std_msgs/Header header
+Point point

@@ -1,0 +1,123 @@
+"""The DDS side of the underlay: domain configuration, QoS mapping and endpoint USER_DATA.
+
+Everything here mirrors what rmw_cyclonedds_cpp does, so that a ROS 2 Jazzy node and an
+underlay node see each other as ordinary ROS 2 peers (ROS2_WIRE_FACTS.md).
+"""
+import os
+import threading
+
+from cyclonedds.domain import Domain, DomainParticipant
+from cyclonedds.qos import Policy, Qos
+from cyclonedds.util import duration  # noqa: F401 (re-exported)
+
+# Loopback only: no multicast, no other interface, one unicast peer (config/cyclonedds.xml).
+LOCALHOST_CONFIG = """<CycloneDDS><Domain Id="any"><General>
+<Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast>
+</General><Discovery><ParticipantIndex>auto</ParticipantIndex>
+<MaxAutoParticipantIndex>120</MaxAutoParticipantIndex>
+<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"""
+
+_domains = {}
+_domains_lock = threading.Lock()
+
+
+def discovery_config():
+    """The Cyclone configuration this process should use, or None for Cyclone's own choice.
+
+    A user's CYCLONEDDS_URI always wins (Cyclone reads it itself); otherwise we stay on
+    loopback unless ROS_AUTOMATIC_DISCOVERY_RANGE asks for the network.
+    """
+    if os.environ.get('CYCLONEDDS_URI'):
+        return None
+    discovery_range = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST').upper()
+    if discovery_range in ('SUBNET', 'SYSTEM_DEFAULT'):
+        return None
+    return LOCALHOST_CONFIG
+
+
+def domain_id_from_env():
+    value = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if not value:
+        return 0
+    try:
+        domain_id = int(value)
+    except ValueError:
+        raise ValueError(f"ROS_DOMAIN_ID is not an integer: '{value}'") from None
+    if not 0 <= domain_id <= 232:
+        raise ValueError(f'ROS_DOMAIN_ID must be within [0, 232], got {domain_id}')
+    return domain_id
+
+
+def create_participant(domain_id):
+    """A DomainParticipant on `domain_id`, its domain configured once per process."""
+    config = discovery_config()
+    with _domains_lock:
+        if config is not None and domain_id not in _domains:
+            _domains[domain_id] = Domain(domain_id, config)
+    qos = Qos(Policy.Userdata(data=b'enclave=/;'))
+    return DomainParticipant(domain_id, qos=qos)
+
+
+def delete_entity(entity):
+    """Delete a Cyclone entity now rather than when Python collects it (idempotent)."""
+    if entity is not None:
+        entity.__del__()
+
+
+def endpoint_qos(profile, user_data):
+    """A ROS QoS profile as a Cyclone Qos for a reader or writer (rmw_cyclonedds' mapping)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
+
+    policies = [Policy.DataRepresentation(use_cdrv0_representation=True),
+                Policy.Userdata(data=user_data)]
+    if profile.history == HistoryPolicy.KEEP_ALL:
+        policies.append(Policy.History.KeepAll)
+    elif profile.history == HistoryPolicy.KEEP_LAST:
+        policies.append(Policy.History.KeepLast(max(profile.depth, 1)))
+    else:
+        policies.append(Policy.History.KeepLast(1))
+    if profile.reliability == ReliabilityPolicy.BEST_EFFORT:
+        policies.append(Policy.Reliability.BestEffort)
+    else:
+        policies.append(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)))
+    if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+        policies.append(Policy.Durability.TransientLocal)
+    else:
+        policies.append(Policy.Durability.Volatile)
+    if profile.deadline.nanoseconds > 0:
+        policies.append(Policy.Deadline(deadline=profile.deadline.nanoseconds))
+    if profile.lifespan.nanoseconds > 0:
+        policies.append(Policy.Lifespan(lifespan=profile.lifespan.nanoseconds))
+    if profile.liveliness == LivelinessPolicy.MANUAL_BY_TOPIC:
+        lease = profile.liveliness_lease_duration.nanoseconds or duration(infinite=True)
+        policies.append(Policy.Liveliness.ManualByTopic(lease_duration=lease))
+    return Qos(*policies)
+
+
+def topic_user_data(type_hash):
+    return f'typehash={type_hash};'.encode('ascii')
+
+
+def service_user_data(role, csid, type_hash):
+    """USER_DATA of a client's or service's reader and writer: `clientid=`/`serviceid=` first."""
+    return f'{role}={csid_to_string(csid)};typehash={type_hash};'.encode('ascii')
+
+
+def csid_to_string(csid):
+    """rmw_cyclonedds' text form of a 16-byte client/service id: hex bytes joined by dots."""
+    return f'{csid[0]:2x}' + ''.join(f'.{b:x}' for b in csid[1:])
+
+
+def parse_user_data(data):
+    """`k1=v1;k2=v2;` as a dict (what rmw's key_value parser accepts)."""
+    out = {}
+    for item in bytes(data or b'').decode('ascii', 'replace').split(';'):
+        key, sep, value = item.partition('=')
+        if sep:
+            out[key.strip()] = value
+    return out
+
+
+def guid_bytes(entity):
+    """The 16-byte DDS GUID of an entity: what rmw uses as its gid."""
+    return entity.get_guid().bytes

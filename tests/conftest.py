@@ -1,0 +1,14 @@
+"""Shared test set-up: every test process stays on loopback, in a domain of its own.
+
+Tests run the real node classes with rclpy; a fresh domain id per pytest run keeps
+concurrent runs on the same machine from hearing each other.
+"""
+import os
+import pathlib
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+os.environ.setdefault('CYCLONEDDS_URI', (REPO / 'config' / 'cyclonedds.xml').as_uri())
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+if 'ROS_DOMAIN_ID' not in os.environ:
+    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)

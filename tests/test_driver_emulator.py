@@ -1,0 +1,214 @@
+"""The board emulator (the real firmware core behind a pty) driven over a real serial port.
+
+Every wait is a deadline on something observed in telemetry, never a sleep.
+"""
+import math
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_driver_pkg'))
+
+from rlp_driver_pkg import emulator as E  # noqa: E402
+from rlp_driver_pkg import protocol as P  # noqa: E402
+from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
+from rlp_driver_pkg.serial_link import BoardLink, LinkError  # noqa: E402
+
+
+@pytest.fixture()
+def board(tmp_path):
+    emu = E.BoardEmulator(link=tmp_path / 'ttyRLP').start()
+    yield emu
+    emu.stop()
+
+
+@pytest.fixture()
+def link(board):
+    with BoardLink(board.port) as link:
+        yield link
+
+
+def telemetry(link, timeout, predicate=lambda t: True):
+    frame = link.wait_for(lambda f: f.type == P.TELEMETRY and predicate(f.message), timeout)
+    return frame.message if frame else None
+
+
+def drive(link, targets, laser, seconds, period=0.02):
+    """Sends commands every `period` s for `seconds`; returns the telemetry received meanwhile."""
+    seen = []
+    link.send(P.Laser(laser))
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        link.send(P.JointTargets(targets))
+        next_send = time.monotonic() + period
+        while (left := next_send - time.monotonic()) > 0:
+            seen += [f.message for f in link.read(left) if f.type == P.TELEMETRY]
+    return seen
+
+
+def test_handshake_reports_versions_and_limits(link):
+    reply = link.handshake()
+    assert reply.protocol_version == P.PROTOCOL_VERSION
+    assert reply.firmware_version[0] >= 1
+    assert reply.joint_count == 2
+    assert reply.watchdog_ms == 250
+    assert reply.telemetry_period_ms <= 20                      # >= 50 Hz
+    pan, tilt = reply.limits
+    assert (pan.min, pan.max) == pytest.approx((-math.pi / 2, math.pi / 2))
+    assert (tilt.min, tilt.max) == pytest.approx((-math.radians(60), math.radians(45)))
+
+
+def test_boots_safe(link):
+    t = telemetry(link, 1.0)
+    assert t is not None and not t.laser and t.faults & P.FAULT_WATCHDOG
+
+
+def test_commands_reach_the_board_and_telemetry_comes_back(link):
+    link.handshake()
+    seen = drive(link, [0.4, -0.2], True, 1.0)
+    last = seen[-1]
+    assert last.laser and not last.faults & P.FAULT_WATCHDOG
+    assert last.positions == pytest.approx([0.4, -0.2], abs=1e-3)
+    assert len(last.velocities) == 2
+    # At least 50 Hz, by the board's own clock.
+    span_s = (seen[-1].time_ms - seen[0].time_ms) / 1000
+    assert (len(seen) - 1) / span_s >= 49
+    assert last.crc_errors == last.framing_errors == last.seq_gaps == last.rejected == 0
+
+
+def test_motion_is_rate_limited(link):
+    link.handshake()
+    link.send(P.Laser(False))
+    seen = drive(link, [1.2, 0.0], False, 0.2)
+    # 3 rad/s from 0: after 0.2 s it cannot be past about 0.6 rad.
+    assert max(t.positions[0] for t in seen) < 0.65
+    assert any(t.faults & P.FAULT_RATE_LIMITED for t in seen)
+
+
+def test_laser_off_within_250_ms_after_commands_stop(link):
+    link.handshake()
+    seen = drive(link, [0.1, 0.1], True, 0.5)
+    assert seen[-1].laser
+    stopped = time.monotonic()
+    last_on = None
+    while True:
+        t = telemetry(link, 1.0)
+        assert t is not None, 'telemetry stopped'
+        if not t.laser:
+            break
+        last_on = t
+    off_after = time.monotonic() - stopped
+    # The board trips 250 ms after the last command and reports it at once; the margin is
+    # the command's and the report's time on a 115200 baud line (about 6 ms) plus scheduling.
+    assert 0.24 <= off_after <= 0.25 + 0.03, off_after
+    assert t.faults & P.FAULT_WATCHDOG and t.watchdog_trips == 1
+    assert last_on is not None and last_on.laser                 # it did not trip early
+    # Held where it was: the next telemetry shows no motion and no laser.
+    later = telemetry(link, 1.0)
+    assert not later.laser and later.positions == pytest.approx(t.positions, abs=1e-3)
+
+
+def test_laser_stays_off_until_a_fresh_laser_command(link):
+    link.handshake()
+    drive(link, [0.0, 0.0], True, 0.1)
+    assert telemetry(link, 1.0, lambda t: not t.laser) is not None    # tripped
+    seen = drive(link, [0.0, 0.0], False, 0.1)[-1:]                     # joints alone...
+    link.send(P.JointTargets([0.0, 0.0]))
+    t = telemetry(link, 1.0, lambda t: not t.faults & P.FAULT_WATCHDOG)
+    assert t is not None and not t.laser and not any(s.laser for s in seen)
+    link.send(P.Laser(True))                                            # ...then a fresh LASER on
+    assert telemetry(link, 1.0, lambda t: t.laser) is not None
+
+
+def test_bad_values_rejected_or_clamped(link):
+    link.handshake()
+    seq = link.send(P.JointTargets([math.nan, 0.0]))
+    err = link.wait_for(lambda f: f.type == P.ERROR, 1.0)
+    assert err is not None and err.message.code == P.ERR_BAD_VALUE
+    assert err.message.about_seq == seq and err.message.detail == 0
+    seq = link.send(P.JointTargets([0.0, 0.0, 0.0]))
+    err = link.wait_for(lambda f: f.type == P.ERROR, 1.0)
+    assert err.message.code == P.ERR_BAD_LENGTH and err.message.about_seq == seq
+    seen = drive(link, [9.0, -9.0], False, 1.0)
+    assert seen[-1].faults & P.FAULT_CLAMPED
+    assert seen[-1].positions == pytest.approx([math.pi / 2, -math.radians(60)], abs=1e-3)
+    assert seen[-1].rejected == 2
+
+
+def test_heartbeat_round_trip(link):
+    link.handshake()
+    seq = link.send(P.Heartbeat())
+    reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY, 1.0)
+    assert reply is not None and reply.message.host_seq == seq
+
+
+def test_faulty_line_resynchronizes_with_counters_rising(board):
+    with FaultyLine(board.pty, drop=0.01, flip=0.01, seed=7) as line, BoardLink(line.port) as link:
+        link.handshake(timeout=5.0, attempts=20)
+        seen = drive(link, [0.3, 0.2], True, 3.0)
+        assert line.dropped > 0 and line.flipped > 0
+        # The host threw damaged frames away and kept decoding.
+        assert link.decoder.crc_errors + link.decoder.framing_errors > 10
+        assert len(seen) > 30                                   # telemetry keeps coming
+        last = seen[-1]
+        # The board counted what reached it damaged or not at all, and still acted on the rest.
+        assert last.crc_errors + last.framing_errors > 5 and last.seq_gaps > 0
+        assert last.positions == pytest.approx([0.3, 0.2], abs=1e-2)
+        assert sum(t.laser for t in seen[-10:]) >= 8             # commands keep it alive
+        assert all(all(math.isfinite(v) for v in t.positions) for t in seen)
+
+
+def test_kill_and_restart_is_recovered(board, tmp_path):
+    link = BoardLink(board.port).open()
+    try:
+        link.handshake()
+        drive(link, [0.5, 0.0], True, 0.2)
+        board.kill()                                            # the board vanishes mid-stream
+        deadline = time.monotonic() + 2.0
+        with pytest.raises(LinkError):
+            while time.monotonic() < deadline:
+                link.read(0.05)
+                link.send(P.JointTargets([0.5, 0.0]))
+        assert not link.is_open
+
+        restarted = E.BoardEmulator(link=board.link).start()   # same stable name, new pty
+        try:
+            deadline = time.monotonic() + 3.0
+            while not link.is_open:
+                try:
+                    link.open()
+                except LinkError:
+                    assert time.monotonic() < deadline, 'could not reopen the restarted board'
+                    link.wait_for(lambda f: False, 0.0) if link.is_open else time.monotonic()
+            assert link.handshake().joint_count == 2
+            t = telemetry(link, 1.0)
+            assert t is not None and not t.laser and t.faults & P.FAULT_WATCHDOG   # a fresh board
+            assert drive(link, [0.2, 0.1], True, 0.5)[-1].laser
+        finally:
+            restarted.stop()
+    finally:
+        link.close()
+
+
+def test_sigterm_exits_cleanly_and_removes_the_link(board):
+    assert pathlib.Path(board.link).is_symlink()
+    board.proc.send_signal(signal.SIGTERM)
+    assert board.proc.wait(3.0) == 0
+    assert not pathlib.Path(board.link).exists()
+
+
+def test_bad_option_is_a_one_line_error():
+    proc = subprocess.run([E.find_binary(), '--baud', 'fast'], capture_output=True, text=True, timeout=5)
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines()[0] == 'rlp_board_emulator: bad option or value: --baud fast'
+
+
+def test_console_script_explains_a_missing_binary(monkeypatch, capsys):
+    monkeypatch.setenv(E.ENV_VAR, '/nonexistent/rlp_board_emulator')
+    assert E.main([]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'RLP_BOARD_EMULATOR=/nonexistent/rlp_board_emulator' in err[0]
