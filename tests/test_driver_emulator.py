@@ -93,6 +93,7 @@ def test_laser_off_within_250_ms_after_commands_stop(link):
     link.handshake()
     seen = drive(link, [0.1, 0.1], True, 0.5)
     assert seen[-1].laser
+    link.send(P.JointTargets([0.1, 0.1]))                       # the last command
     stopped = time.monotonic()
     last_on = None
     while True:
@@ -175,15 +176,10 @@ def test_kill_and_restart_is_recovered(board, tmp_path):
                 link.send(P.JointTargets([0.5, 0.0]))
         assert not link.is_open
 
-        restarted = E.BoardEmulator(link=board.link).start()   # same stable name, new pty
+        # Same stable name, a new pty; start() returns once the link points at it.
+        restarted = E.BoardEmulator(link=board.link).start()
         try:
-            deadline = time.monotonic() + 3.0
-            while not link.is_open:
-                try:
-                    link.open()
-                except LinkError:
-                    assert time.monotonic() < deadline, 'could not reopen the restarted board'
-                    link.wait_for(lambda f: False, 0.0) if link.is_open else time.monotonic()
+            link.open()
             assert link.handshake().joint_count == 2
             t = telemetry(link, 1.0)
             assert t is not None and not t.laser and t.faults & P.FAULT_WATCHDOG   # a fresh board

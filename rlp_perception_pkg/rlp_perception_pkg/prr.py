@@ -45,8 +45,10 @@ class PRRParams:
     open_ksize: int = 3            # line 4: elliptic opening drops bright specks
     min_plane_px: int = 100        # smaller than this largest component: no board seen
     laser_hue_halfwidth: int = 12  # line 6: |hue - red| <= this (OpenCV hue, 0..179)
-    laser_sat_min: int = 100       # line 6: HSV saturation >= this (0..255)
-    laser_val_min: int = 90        # line 6: HSV value >= this (0..255)
+    laser_sat_min: int = 80        # line 6: HSV saturation >= this (0..255); above
+    #                                plane_sat_max, so no board pixel is laser
+    laser_val_min: int = 60        # line 6: HSV value >= this (0..255): the dot over a
+    #                                stroke is darker red but still the dot
     pattern_val_max: int = 100     # pattern pixels: HSV value (max of R, G, B) <= this
 
 
@@ -175,11 +177,9 @@ class BatchPRR:
         hits = cv2.bitwise_and(self._pattern, laser)
         cv2.subtract(self._pattern, laser, dst=self._pattern)
         self._laser = laser
-        laser_px, sum_x, sum_y = _per_frame_sums(laser, self.num_envs, self.height)
-        overlap_px = _per_frame_sums(hits, self.num_envs, self.height)[0]
+        laser_px, centroid = _per_frame_centroids(laser, self.num_envs, self.height)
+        overlap_px = _per_frame_counts(hits, self.num_envs)
         self.remaining_px -= overlap_px
-        with np.errstate(invalid='ignore', divide='ignore'):
-            centroid = np.stack([sum_x / laser_px, sum_y / laser_px], axis=1)
         return PRRBatchResult(self.memory.copy(), self.laser, laser_px, overlap_px, centroid,
                               self.remaining_px.copy(), self.pattern_px.copy())
 
@@ -240,18 +240,31 @@ class PRR:
                          int(r.remaining_px[0]), int(r.pattern_px[0]))
 
 
-def _per_frame_sums(mask, n, h):
-    """Pixel count and sums of x and y of a stacked (N*H) x W mask, per frame."""
+def _per_frame_counts(mask, n):
+    """Nonzero pixels of each of the n frames of a stacked (n*H) x W mask."""
+    if n == 1:
+        return np.array([cv2.countNonZero(mask)])
+    sums = cv2.reduce(mask.reshape(n, -1), 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)
+    return sums.ravel().astype(np.int64) // 255
+
+
+def _per_frame_centroids(mask, n, h):
+    """Pixel count and centroid (x, y; NaN if empty) of each frame of a stacked mask.
+    Laser masks are small, so working on the list of their pixels is cheap."""
     points = cv2.findNonZero(mask)
+    count = np.zeros(n, np.int64)
+    centroid = np.full((n, 2), np.nan)
     if points is None:
-        zeros = np.zeros(n)
-        return zeros.astype(np.int64), zeros, zeros.copy()
+        return count, centroid
     points = points.reshape(-1, 2)
     frame = points[:, 1] // h
-    count = np.bincount(frame, minlength=n)
-    sum_x = np.bincount(frame, weights=points[:, 0], minlength=n)
-    sum_y = np.bincount(frame, weights=points[:, 1] - frame * h, minlength=n)
-    return count, sum_x, sum_y
+    count += np.bincount(frame, minlength=n)
+    seen = count > 0
+    local = points - np.stack([np.zeros_like(frame), frame * h], 1)
+    for axis in (0, 1):
+        sums = np.bincount(frame, weights=local[:, axis], minlength=n)
+        centroid[seen, axis] = sums[seen] / count[seen]
+    return count, centroid
 
 
 def _ellipse(size):

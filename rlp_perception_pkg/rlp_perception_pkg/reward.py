@@ -92,6 +92,8 @@ class SPRReward:
         """Start episodes of env_ids (all if None). tau (scalar or per env, in 0..1) is
         the SDC randomization level of the episode; None means no SDC factor."""
         ids = slice(None) if env_ids is None else np.atleast_1d(env_ids)
+        # Fresh arrays: the last RewardStep holds the old ones.
+        self.combo, self.miss, self.steps = self.combo.copy(), self.miss.copy(), self.steps.copy()
         self.combo[ids] = 0
         self.miss[ids] = 0
         self.steps[ids] = 0

@@ -33,12 +33,20 @@ class Scene:
     def board_mask(self, min_coverage=0.5):
         """Ground truth: pixels at least min_coverage (0..1) of which lie on the board;
         min_coverage=0 gives every pixel that touches it."""
-        h, w = self.size
         corners = _project(_supersampled(self.homography), _board_corners())
-        mask = np.zeros((h * SUPERSAMPLE, w * SUPERSAMPLE), np.uint8)
-        cv2.fillConvexPoly(mask, _fixed(corners), 255, cv2.LINE_8, 4)
-        small = cv2.resize(mask, (w, h), interpolation=cv2.INTER_AREA)
-        return small >= 128 if min_coverage == 0.5 else small > 255 * min_coverage
+        return self._coverage(corners, min_coverage)
+
+    def dot_mask(self, dot_uv, min_coverage=0.5):
+        """Ground truth: the pixels of a dot at board point dot_uv, as board_mask()."""
+        circle = np.asarray(dot_uv, float) + DOT_RADIUS * _unit_circle()
+        return self._coverage(_project(_supersampled(self.homography), circle), min_coverage)
+
+    def _coverage(self, polygon, min_coverage):
+        h, w = self.size
+        big = np.zeros((h * SUPERSAMPLE, w * SUPERSAMPLE), np.uint8)
+        cv2.fillPoly(big, [_fixed(polygon)], 255, cv2.LINE_8, 4)
+        small = cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA)
+        return small > 255 * min_coverage
 
     def dot_pixel(self, uv):
         """Where the centre of a dot at board point uv appears, in pixels (x, y)."""

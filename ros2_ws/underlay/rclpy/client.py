@@ -37,7 +37,7 @@ class Client:
             participant, node._dds_topic(request_topic, srv_type._dds_request_type), qos)
         self._condition = ReadCondition(
             self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
-        self._guid = self._writer.get_instance_handle()
+        self._guid = self._writer.get_instance_handle() & 0xFFFFFFFFFFFFFFFF  # a uint64 on the wire
         self._pending = {}
         self._lock = threading.Lock()
         self._gids = (dds.guid_bytes(self._reader), dds.guid_bytes(self._writer))

@@ -131,9 +131,12 @@ class Node:
 
     def _dds_topic(self, dds_name, dds_type):
         from cyclonedds.topic import Topic
+
+        from rlp_underlay import dds
         topics = self._context.__dict__.setdefault('_topics', {})
-        key = (dds_name, dds_type.__name__)
+        key = (dds_name, dds_type.__idl_typename__)
         if key not in topics:
+            dds.ensure_type_info(dds_type)
             topics[key] = Topic(self._context._participant, dds_name, dds_type)
         return topics[key]
 

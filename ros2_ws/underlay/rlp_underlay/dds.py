@@ -121,3 +121,55 @@ def parse_user_data(data):
 def guid_bytes(entity):
     """The 16-byte DDS GUID of an entity: what rmw uses as its gid."""
     return entity.get_guid().bytes
+
+
+def ensure_type_info(dds_type):
+    """Give a type with `bytes` members the XTypes description of sequence<uint8>.
+
+    `bytes` is the fast way to carry uint8[] (same CDR bytes, one copy), but cyclonedds'
+    XTypes builder cannot describe it. So we describe a twin of the type in which every
+    `bytes` is a sequence<uint8>: the same type name and the same wire format.
+    """
+    idl = dds_type.__idl__
+    idl.populate()
+    if idl._xt_data[0] is not None:
+        return
+    twin = _xt_twin(dds_type, {})
+    if twin is not dds_type:
+        twin.__idl__.fill_type_data()
+        idl._xt_data = twin.__idl__._xt_data
+        idl._xt_bytedata = twin.__idl__._xt_bytedata
+
+
+def _xt_twin(cls, cache):
+    from cyclonedds.idl import make_idl_struct
+    from cyclonedds.idl.annotations import final
+    if cls not in cache:
+        members = {name: _xt_member(ann, cache) for name, ann in cls.__annotations__.items()}
+        changed = any(members[n] is not a for n, a in cls.__annotations__.items())
+        cache[cls] = (final(make_idl_struct(cls.__name__, cls.__idl_typename__, members))
+                      if changed else cls)
+    return cache[cls]
+
+
+def _xt_member(annotation, cache):
+    import typing
+
+    from cyclonedds.idl import IdlStruct
+    from cyclonedds.idl import types as idl_types
+    if annotation is bytes:
+        return idl_types.sequence[idl_types.uint8]
+    if isinstance(annotation, type) and issubclass(annotation, IdlStruct):
+        return _xt_twin(annotation, cache)
+    args = typing.get_args(annotation)
+    holder = args[1] if len(args) == 2 else None
+    if isinstance(holder, idl_types.sequence):
+        sub = _xt_member(holder.subtype, cache)
+        if sub is not holder.subtype:
+            return (idl_types.sequence[sub, holder.max_length] if holder.max_length
+                    else idl_types.sequence[sub])
+    elif isinstance(holder, idl_types.array):
+        sub = _xt_member(holder.subtype, cache)
+        if sub is not holder.subtype:
+            return idl_types.array[sub, holder.length]
+    return annotation

@@ -48,6 +48,7 @@ class Graph:
             QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL),
             dds.topic_user_data(ParticipantEntitiesInfo._TYPE_HASH))
+        dds.ensure_type_info(ParticipantEntitiesInfo._dds_type)
         topic = Topic(participant, DISCOVERY_TOPIC, ParticipantEntitiesInfo._dds_type)
         self._info_writer = DataWriter(participant, topic, qos)
         self._info_reader = DataReader(participant, topic, qos)

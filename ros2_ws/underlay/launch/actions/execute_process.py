@@ -112,9 +112,14 @@ class ExecuteProcess(Action):
         cmd = self._perform_cmd(context)
         name = (perform_substitutions(context, self.__name) if self.__name is not None
                 else self._default_name(cmd))
-        if self.__prefix is not None:
-            cmd = shlex.split(perform_substitutions(context, self.__prefix)) + cmd
-        output = perform_substitutions(context, self.__output)
+        # A per-process prefix wins over `ros2 launch --launch-prefix`.
+        prefix = (perform_substitutions(context, self.__prefix) if self.__prefix is not None
+                  else context.launch_configurations.get('launch-prefix'))
+        if prefix:
+            cmd = shlex.split(prefix) + cmd
+        # `ros2 launch -a` shows every process's output whatever the launch file says.
+        output = os.environ.get('OVERRIDE_LAUNCH_PROCESS_OUTPUT') or \
+            perform_substitutions(context, self.__output)
         if output not in OUTPUT_MODES:
             raise ValueError(f"output '{output}' is not one of {list(OUTPUT_MODES)}")
         respawn = self.__respawn

@@ -80,8 +80,9 @@ class FieldCodec:
         self._resolve = resolve
         self._given_default = default
 
-    # Subclasses define: default(), convert(value) -> stored value, dds_type,
-    # to_dds(value), from_dds(value).
+    # Subclasses define: default(), convert(value, check) -> stored value, dds_type,
+    # to_dds(value), from_dds(value). With check false (rclpy's check_fields=False) a value
+    # is converted as usual but not checked.
 
     def _fail(self, what: str):
         raise AssertionError(f"The '{self.name}' field must be {what}")
@@ -113,8 +114,8 @@ class ScalarCodec(FieldCodec):
     def default(self):
         return self._new()
 
-    def convert(self, value):
-        if not self._ok(value):
+    def convert(self, value, check=True):
+        if check and not self._ok(value):
             self._fail(self._what)
         return value
 
@@ -144,7 +145,7 @@ class NumericSequenceCodec(FieldCodec):
     def default(self):
         return array.array(self.code, self._given_default or [])
 
-    def convert(self, value):
+    def convert(self, value, check=True):
         if isinstance(value, array.array):
             if value.typecode != self.code:
                 raise AssertionError(
@@ -156,10 +157,10 @@ class NumericSequenceCodec(FieldCodec):
         elif isinstance(value, numpy.ndarray):
             result = self._from_numpy(value)
         else:
-            if not (_is_sequence(value) and all(self._ok(v) for v in value)):
+            if check and not (_is_sequence(value) and all(self._ok(v) for v in value)):
                 self._fail(f'a set or sequence and each value {self._what}')
             result = array.array(self.code, value)
-        if self._bound is not None and len(result) > self._bound:
+        if check and self._bound is not None and len(result) > self._bound:
             self._fail(f'a set or sequence with length <= {self._bound}')
         return result
 
@@ -198,7 +199,7 @@ class NumericArrayCodec(FieldCodec):
             return numpy.array(self._given_default, self.numpy_dtype)
         return numpy.zeros(self.type.size, self.numpy_dtype)
 
-    def convert(self, value):
+    def convert(self, value, check=True):
         n = self.type.size
         if isinstance(value, numpy.ndarray):
             if value.dtype != self.numpy_dtype:
@@ -208,7 +209,8 @@ class NumericArrayCodec(FieldCodec):
                 raise AssertionError(
                     f"The '{self.name}' numpy.ndarray() must have a size of {n}")
             return value
-        if not (_is_sequence(value) and len(value) == n and all(self._ok(v) for v in value)):
+        if check and not (
+                _is_sequence(value) and len(value) == n and all(self._ok(v) for v in value)):
             self._fail(f'a set or sequence with length {n} and each value {self._what}')
         return numpy.array(value, self.numpy_dtype)
 
@@ -239,8 +241,10 @@ class ListCodec(FieldCodec):
             return [self._elem.default() for _ in range(self.type.size)]
         return []
 
-    def convert(self, value):
+    def convert(self, value, check=True):
         t = self.type
+        if not check:
+            return value
         if not (_is_sequence(value) and all(self._ok(v) for v in value)):
             self._fail(f'a set or sequence and each value {self._what}')
         if t.array == 'fixed' and len(value) != t.size:

@@ -7,6 +7,8 @@ attributes, and the attributes the underlay's rclpy uses to put the type on the 
 
 No `from __future__ import annotations` here: cyclonedds reads the DDS member annotations.
 """
+import array
+import os
 import re
 
 import numpy
@@ -18,9 +20,13 @@ from .fields import make_codec
 from .parser import MessageSpec
 from .type_hash import EMPTY_MEMBER
 
+# rclpy's switch for the setter checks (rosidl_generator_py reads it once, at import). Jazzy
+# checks only when it is '1'; the underlay checks unless it is set to something else, so that
+# a wrong value fails where it is assigned.
+CHECK_FIELDS = os.environ.get('ROS_PYTHON_CHECK_FIELDS', '1') == '1'
 
 def module_name(pkg: str, kind: str, name: str) -> str:
-    """rosidl's module for a type: sensor_msgs/msg/PointStamped -> sensor_msgs.msg._point_stamped"""
+    """rosidl's module of a type: geometry_msgs/msg/PointStamped -> ..._point_stamped."""
     if kind == 'srv':   # Trigger_Request lives in std_srvs.srv._trigger
         name = re.sub(r'_(Request|Response|Event)$', '', name)
     snake = re.sub(r'(.)([A-Z][a-z]+)', r'\1_\2', name)
@@ -41,10 +47,12 @@ class Message:
     __slots__ = ()
     _CODECS = ()
 
-    def __init__(self, **kwargs):
-        unknown = [k for k in kwargs if k not in self._fields_and_field_types]
-        assert not unknown, \
-            'Invalid arguments passed to constructor: %s' % ', '.join(sorted(unknown))
+    def __init__(self, check_fields=None, **kwargs):
+        self._check_fields = CHECK_FIELDS if check_fields is None else check_fields
+        if self._check_fields:
+            unknown = [k for k in kwargs if k not in self._fields_and_field_types]
+            assert not unknown, \
+                'Invalid arguments passed to constructor: %s' % ', '.join(sorted(unknown))
         for codec in self._CODECS:
             name = codec.name
             setattr(self, name, kwargs[name] if name in kwargs else codec.default())
@@ -71,7 +79,7 @@ class Message:
         for codec in self._CODECS:
             value = getattr(self, codec.slot)
             text = repr(value)
-            if hasattr(codec, 'code'):
+            if isinstance(value, array.array):
                 text = text[len("array('X', "):-1] if len(value) else '[]'
             args.append(f'{codec.name}={text}')
         return '%s.%s(%s)' % (self.__module__.rsplit('.', 1)[0], type(self).__name__,
@@ -92,6 +100,7 @@ class Message:
     @classmethod
     def _from_dds(cls, sample):
         msg = cls.__new__(cls)
+        msg._check_fields = CHECK_FIELDS
         for codec in cls._CODECS:
             value = getattr(sample, codec.name)
             setattr(msg, codec.slot, codec.from_dds(value) if codec.from_dds else value)
@@ -105,7 +114,7 @@ def _field_property(codec):
         return getattr(self, slot)
 
     def setter(self, value):
-        setattr(self, slot, convert(value))
+        setattr(self, slot, convert(value, self._check_fields))
     return property(getter, setter, doc=f"Message field '{codec.name}'.")
 
 
@@ -114,7 +123,7 @@ def make_message_class(spec: MessageSpec, type_hash: str, resolve):
     codecs = tuple(make_codec(f.name, f.type, f.default, resolve) for f in spec.fields)
     dds_name = f'{spec.pkg}::{spec.kind}::dds_::{spec.name}_'
     namespace = {
-        '__slots__': tuple(c.slot for c in codecs),
+        '__slots__': tuple(c.slot for c in codecs) + ('_check_fields',),
         '__module__': module_name(spec.pkg, spec.kind, spec.name),
         '__doc__': f"Message class '{spec.name}'.",
         '_CODECS': codecs,
