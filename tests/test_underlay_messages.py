@@ -2,7 +2,10 @@
 import array
 import copy
 import hashlib
+import os
 import pickle
+import subprocess
+import sys
 from collections import OrderedDict
 
 import numpy
@@ -109,6 +112,24 @@ def test_wrong_value_on_assignment_raises_and_keeps_old_value():
     assert point.x == 1.5
 
 
+def test_check_fields_false_skips_the_checks_but_still_converts():
+    # rclpy's check_fields=False (Iron and later): no assertions, same stored types.
+    msg = JointState(check_fields=False, position=[1, 2])
+    assert msg.position == array.array('d', [1.0, 2.0])
+    msg.name = 'not checked'
+    assert msg.name == 'not checked'
+    with pytest.raises(TypeError):
+        String('positional')
+
+
+def test_ros_python_check_fields_env_turns_checks_off():
+    code = 'from std_msgs.msg import String; print(String(data=5).data)'
+    env = dict(os.environ, ROS_PYTHON_CHECK_FIELDS='0')
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         check=True, timeout=60)
+    assert out.stdout.strip() == '5'
+
+
 def test_bounded_string_accepts_up_to_its_bound():
     assert NodeEntitiesInfo(node_name='n' * 256).node_name == 'n' * 256
     assert NodeEntitiesInfo.get_fields_and_field_types()['node_name'] == 'string<=256'
@@ -204,7 +225,7 @@ def test_field_names_and_types():
     assert Empty.get_fields_and_field_types() == {}
     assert len(Image.SLOT_TYPES) == 7
     assert Image.__slots__ == ('_header', '_height', '_width', '_encoding', '_is_bigendian',
-                               '_step', '_data')
+                               '_step', '_data', '_check_fields')
 
 
 def test_equality_and_repr():

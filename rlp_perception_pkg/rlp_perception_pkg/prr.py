@@ -38,7 +38,7 @@ class PRRParams:
     saturated red dot, on any background, from pybullet's camera or the fast renderer."""
 
     blur_ksize: int = 3            # Gaussian kernel of line 2 (odd), sigma from the size
-    plane_gray_min: int = 140      # line 3: the blurred gray of board pixels is >= this
+    plane_gray_min: int = 180      # line 3: the blurred gray of board pixels is >= this
     plane_sat_max: int = 60        # line 3: and their HSV saturation (0..255) <= this:
     #                                a bright yellow background is bright but not white
     close_ksize: int = 5           # line 4: elliptic closing bridges strokes and the dot
@@ -65,8 +65,13 @@ def plane_mask(frame, params=PRRParams()):
     binary = cv2.bitwise_and(
         cv2.inRange(blur, params.plane_gray_min, 255),
         cv2.inRange(saturation, 0, params.plane_sat_max))
+    # Zeros around the image: OpenCV's default border would count the outside as board
+    # when eroding, and close the gap between a board and a near image edge.
+    pad = max(params.close_ksize, params.open_ksize)
+    binary = cv2.copyMakeBorder(binary, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
     binary = cv2.morphologyEx(binary, cv2.MORPH_CLOSE, _ellipse(params.close_ksize))
     binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, _ellipse(params.open_ksize))
+    binary = binary[pad:-pad, pad:-pad]
     count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=4)
     plane = np.zeros_like(binary)
     if count < 2:

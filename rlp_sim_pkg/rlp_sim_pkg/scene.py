@@ -106,7 +106,10 @@ class Scene:
     def intrinsics(self):
         """3x3 matrix mapping eye (x, y, z) to homogeneous pixels (u w, v w, w), w = -z."""
         f = 1.0 / np.tan(np.radians(CAMERA_FOV_DEG) / 2) * self.height / 2
-        cx, cy = self.width / 2 - 0.5, self.height / 2 - 0.5
+        # The exact principal point is (W/2 - 0.5, H/2 - 0.5); pybullet's TinyRenderer samples
+        # pixel (col, row) half a pixel off that (at the corner of its bottom-up grid), so the
+        # picture it draws from these matrices sits at (W/2, H/2 - 1). We follow pybullet.
+        cx, cy = self.width / 2, self.height / 2 - 1.0
         return np.array([[f, 0, -cx], [0, -f, -cy], [0, 0, -1.0]])
 
     def project(self, p):

@@ -31,7 +31,7 @@ static uint8_t *put_f32(uint8_t *p, float f)
 
 static uint16_t get_u16(const uint8_t *p)
 {
-    return (uint16_t)(p[0] | (p[1] << 8));
+    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));  /* 16-bit int safe */
 }
 
 static uint32_t get_u32(const uint8_t *p)

@@ -256,8 +256,9 @@ class LaunchService:
                     proc.label, timeout_text, sent, signal.Signals(signum).name))
                 self._send(proc, signum)
 
+        # Worded as ROS 2 words them: '5' for SIGTERM, then the total, '10.0', for SIGKILL.
         self.call_later(term_after, lambda: escalate(
-            f'{proc.spec.sigterm_timeout}', 'SIGINT', signal.SIGTERM), cancel_on_shutdown=False)
+            f'{term_after:g}', 'SIGINT', signal.SIGTERM), cancel_on_shutdown=False)
         self.call_later(kill_after, lambda: escalate(
             f'{kill_after}', 'SIGTERM', signal.SIGKILL), cancel_on_shutdown=False)
 

@@ -27,12 +27,13 @@ class Client:
         self.callback_group = callback_group
         request_topic, reply_topic = 'rq' + srv_name + 'Request', 'rr' + srv_name + 'Reply'
         csid = node.context._next_csid()
-        qos = dds.endpoint_qos(
-            qos_profile, dds.service_user_data('clientid', csid, srv_type._TYPE_HASH))
+        user_data = dds.service_user_data('clientid', csid, srv_type._TYPE_HASH)
+        qos = dds.endpoint_qos(qos_profile, user_data)
+        reader_qos = dds.endpoint_qos(qos_profile, user_data, reader=True)
         participant = node.context._participant
         # The reply reader exists before the request writer, so no reply can be missed.
         self._reader = DataReader(
-            participant, node._dds_topic(reply_topic, srv_type._dds_response_type), qos)
+            participant, node._dds_topic(reply_topic, srv_type._dds_response_type), reader_qos)
         self._writer = DataWriter(
             participant, node._dds_topic(request_topic, srv_type._dds_request_type), qos)
         self._condition = ReadCondition(

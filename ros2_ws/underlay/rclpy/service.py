@@ -25,10 +25,12 @@ class Service:
         request_topic, reply_topic = 'rq' + srv_name + 'Request', 'rr' + srv_name + 'Reply'
         csid = node.context._next_csid()
         hash_ = srv_type._TYPE_HASH
-        qos = dds.endpoint_qos(qos_profile, dds.service_user_data('serviceid', csid, hash_))
+        user_data = dds.service_user_data('serviceid', csid, hash_)
+        qos = dds.endpoint_qos(qos_profile, user_data)
+        reader_qos = dds.endpoint_qos(qos_profile, user_data, reader=True)
         participant = node.context._participant
         self._reader = DataReader(
-            participant, node._dds_topic(request_topic, srv_type._dds_request_type), qos)
+            participant, node._dds_topic(request_topic, srv_type._dds_request_type), reader_qos)
         self._writer = DataWriter(
             participant, node._dds_topic(reply_topic, srv_type._dds_response_type), qos)
         self._condition = ReadCondition(

@@ -21,7 +21,8 @@ class Subscription:
         self.event_handlers = []
         self._pass_info = _takes_two_arguments(callback)
         dds_topic = node._dds_topic('rt' + topic, msg_type._dds_type)
-        qos = dds.endpoint_qos(qos_profile, dds.topic_user_data(msg_type._TYPE_HASH))
+        qos = dds.endpoint_qos(qos_profile, dds.topic_user_data(msg_type._TYPE_HASH),
+                               reader=True)
         self._reader = DataReader(node.context._participant, dds_topic, qos)
         self._condition = ReadCondition(
             self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)

@@ -64,8 +64,13 @@ def delete_entity(entity):
         entity.__del__()
 
 
-def endpoint_qos(profile, user_data):
-    """A ROS QoS profile as a Cyclone Qos for a reader or writer (rmw_cyclonedds' mapping)."""
+def endpoint_qos(profile, user_data, reader=False):
+    """A ROS QoS profile as a Cyclone Qos for a reader or writer (rmw_cyclonedds' mapping).
+
+    rmw_cyclonedds endpoints carry no XTypes type information, so peers match on the type
+    name alone and member names never matter. Ours do carry it (cyclonedds-python always
+    sends it), so our readers are told to ignore member names and bounds, as rmw's would.
+    """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
 
     policies = [Policy.DataRepresentation(use_cdrv0_representation=True),
@@ -91,6 +96,9 @@ def endpoint_qos(profile, user_data):
     if profile.liveliness == LivelinessPolicy.MANUAL_BY_TOPIC:
         lease = profile.liveliness_lease_duration.nanoseconds or duration(infinite=True)
         policies.append(Policy.Liveliness.ManualByTopic(lease_duration=lease))
+    if reader:
+        policies.append(Policy.TypeConsistency.AllowTypeCoercion(
+            ignore_sequence_bounds=True, ignore_string_bounds=True, ignore_member_names=True))
     return Qos(*policies)
 
 

@@ -44,14 +44,14 @@ class Graph:
         self._participants = BuiltinDataReader(participant, BuiltinTopicDcpsParticipant)
         self._publications = BuiltinDataReader(participant, BuiltinTopicDcpsPublication)
         self._subscriptions = BuiltinDataReader(participant, BuiltinTopicDcpsSubscription)
-        qos = dds.endpoint_qos(
-            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL),
-            dds.topic_user_data(ParticipantEntitiesInfo._TYPE_HASH))
+        profile = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        user_data = dds.topic_user_data(ParticipantEntitiesInfo._TYPE_HASH)
         dds.ensure_type_info(ParticipantEntitiesInfo._dds_type)
         topic = Topic(participant, DISCOVERY_TOPIC, ParticipantEntitiesInfo._dds_type)
-        self._info_writer = DataWriter(participant, topic, qos)
-        self._info_reader = DataReader(participant, topic, qos)
+        self._info_writer = DataWriter(participant, topic, dds.endpoint_qos(profile, user_data))
+        self._info_reader = DataReader(participant, topic,
+                                       dds.endpoint_qos(profile, user_data, reader=True))
         self._alive_participants = set()
         self._endpoints = {}          # gid -> Endpoint
         self._remote_nodes = {}       # participant gid -> [(namespace, name, readers, writers)]

@@ -77,7 +77,6 @@ class FieldCodec:
         self.slot = '_' + name
         self.type = t
         self.ros_type = t.ros_name()
-        self._resolve = resolve
         self._given_default = default
 
     # Subclasses define: default(), convert(value, check) -> stored value, dds_type,

@@ -25,6 +25,7 @@ from .type_hash import EMPTY_MEMBER
 # a wrong value fails where it is assigned.
 CHECK_FIELDS = os.environ.get('ROS_PYTHON_CHECK_FIELDS', '1') == '1'
 
+
 def module_name(pkg: str, kind: str, name: str) -> str:
     """rosidl's module of a type: geometry_msgs/msg/PointStamped -> ..._point_stamped."""
     if kind == 'srv':   # Trigger_Request lives in std_srvs.srv._trigger
@@ -47,7 +48,7 @@ class Message:
     __slots__ = ()
     _CODECS = ()
 
-    def __init__(self, check_fields=None, **kwargs):
+    def __init__(self, *, check_fields=None, **kwargs):
         self._check_fields = CHECK_FIELDS if check_fields is None else check_fields
         if self._check_fields:
             unknown = [k for k in kwargs if k not in self._fields_and_field_types]
