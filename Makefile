@@ -44,7 +44,8 @@ build: $(BUILD_STAMP)
 
 $(BUILD_STAMP): $(DEPS_STAMP) $(PKG_META)
 	@echo "[make] colcon build in ros2_ws"
-	cd ros2_ws && source ../$(VENV)/bin/activate && colcon --log-base log build --symlink-install --event-handlers console_cohesion- summary+ >/dev/null
+	@mkdir -p ros2_ws/log
+	cd ros2_ws && source ../$(VENV)/bin/activate && colcon --log-base log build --symlink-install > log/build-output.txt 2>&1 || { cat log/build-output.txt; exit 1; }
 	@touch $@
 
 $(FIRMWARE_STAMP): $(wildcard rlp_driver_pkg/firmware/core/*.[ch] rlp_driver_pkg/firmware/emulator/*.c rlp_driver_pkg/firmware/tests/*.[ch]) rlp_driver_pkg/firmware/CMakeLists.txt rlp_driver_pkg/firmware/test_vectors.txt
@@ -58,7 +59,7 @@ test: $(BUILD_STAMP) $(FIRMWARE_STAMP)
 	$(IN_WS) python -m pytest tests $(PYTEST_ARGS)
 
 demo: $(BUILD_STAMP) $(FIRMWARE_STAMP)
-	$(IN_WS) python -m rlp_demo
+	$(IN_WS) python scripts/demo_chatter.py
 
 bench: $(BUILD_STAMP) $(FIRMWARE_STAMP)
 	$(IN_WS) for b in bench/*.py; do python $$b $(BENCH_ARGS) || exit 1; done

@@ -38,13 +38,14 @@ def episode_frames(seed):
                             for a in angles])
 
 
-def timed(fn, seconds):
-    """Calls fn until `seconds` have passed; returns seconds per call (best of 3 thirds)."""
+def timed(fn, seconds, window=0.05):
+    """Seconds per call of fn: the best of short windows over `seconds`. On a shared
+    machine other processes steal whole windows; the best one is the code's own cost."""
     fn()
-    best = float('inf')
-    for _ in range(3):
+    best, end = float('inf'), time.perf_counter() + seconds
+    while time.perf_counter() < end:
         calls, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds / 3:
+        while time.perf_counter() - start < window:
             fn()
             calls += 1
         best = min(best, (time.perf_counter() - start) / calls)

@@ -8,7 +8,7 @@ setup(
     packages=find_packages(exclude=['test']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name, ['package.xml', 'PROTOCOL.md']),
     ],
     include_package_data=True,
     install_requires=['setuptools'],
@@ -19,7 +19,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'heartbeat = rlp_driver_pkg.heartbeat:main',
+            'driver_node = rlp_driver_pkg.driver_node:main',
+            'camera_node = rlp_driver_pkg.camera_node:main',
+            'rlp_board_emulator = rlp_driver_pkg.emulator:main',
         ],
     },
 )

@@ -20,6 +20,7 @@ setup(
     entry_points={
         'console_scripts': [
             'listener = rlp_perception_pkg.listener:main',
+            'perception_node = rlp_perception_pkg.perception_node:main',
         ],
     },
 )

@@ -13,6 +13,8 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- pybullet: pip (requirements.txt); rosdep has no key for it -->
 
   <test_depend>python3-pytest</test_depend>
 

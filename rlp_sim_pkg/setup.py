@@ -11,6 +11,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
     ],
     include_package_data=True,
+    # the URDF ships inside the Python package; code finds it with importlib.resources
+    package_data={package_name: ['data/*.urdf']},
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='RLP tracer maintainers',
@@ -20,6 +22,8 @@ setup(
     entry_points={
         'console_scripts': [
             'talker = rlp_sim_pkg.talker:main',
+            'patterns = rlp_sim_pkg.patterns_cli:main',
+            'sim_node = rlp_sim_pkg.sim_node:main',
         ],
     },
 )

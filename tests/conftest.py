@@ -12,3 +12,5 @@ os.environ.setdefault('CYCLONEDDS_URI', (REPO / 'config' / 'cyclonedds.xml').as_
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 if 'ROS_DOMAIN_ID' not in os.environ:
     os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
+# Real Jazzy checks message field types only when asked; the underlay always does.
+os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')

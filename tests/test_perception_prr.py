@@ -25,8 +25,8 @@ def is_subset(a, b):
     return outside(a, b) == 0
 
 
-def interior(mask):
-    return cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+def interior(mask, rim=2):
+    return cv2.erode(mask.astype(np.uint8), np.ones((2 * rim + 1,) * 2, np.uint8)) > 0
 
 
 def test_pattern_removed_exactly_under_the_dot_and_the_dot_repainted():
@@ -34,14 +34,14 @@ def test_pattern_removed_exactly_under_the_dot_and_the_dot_repainted():
     first = scene.render(dot_uv=START)
     prr = PRR()
     assert np.array_equal(prr.reset(first), first)
-    laser0 = prr._batch.laser[0].copy()
+    laser0 = prr.laser.copy()
     pattern0 = prr.pattern.copy()
-    assert prr._batch.pattern_px[0] > 100
+    assert prr.pattern_px > 100
 
     r1 = prr.step(scene.render(dot_uv=ON_CIRCLE))
     r2 = prr.step(scene.render(dot_uv=ON_CIRCLE_2))
     frame2 = scene.render(dot_uv=ON_CIRCLE_2)
-    board = prr._batch._frames(prr._batch._board)[0, 0, 0]
+    board = prr.board_colour
     l0, l1, l2 = laser0 > 0, r1.laser > 0, r2.laser > 0
 
     # The dot at t+1 is repainted from frame t+1 ...
@@ -85,18 +85,19 @@ def test_a_red_patch_outside_the_board_is_ignored():
 
 @pytest.mark.parametrize('seed_block', range(4))
 def test_colourful_backgrounds_give_no_false_plane_or_laser_pixels(seed_block):
-    """100 seeded scenes at tau = 1 (25 per case), from the synthetic fast renderer."""
+    """100 seeded synthetic scenes at tau = 1 (25 per case), the board dimmed to as low
+    as 80 % white; test_perception_sim_frames.py does the same on the simulator's."""
     for seed in range(25 * seed_block, 25 * seed_block + 25):
         scene = synthetic.random_scene(seed, tau=1.0, pattern=('circle', 'lemniscate')[seed % 2])
         first = scene.render(dot_uv=START)
         plane = plane_mask(first) > 0
         assert outside(plane, scene.board_mask(min_coverage=0)) == 0, f'seed {seed}'
-        # The whole board, bar its one-pixel anti-aliased rim, is on the plane.
+        # The whole board, bar a 2-pixel rim (blurred into the background), is on the plane.
         assert outside(interior(scene.board_mask()), plane) == 0, f'seed {seed}'
 
         prr = PRR()
         prr.reset(first)
-        assert outside(prr._batch.laser[0], scene.dot_mask(START, 0)) == 0, f'seed {seed}'
+        assert outside(prr.laser, scene.dot_mask(START, 0)) == 0, f'seed {seed}'
         dot = tuple(np.random.default_rng(seed).uniform(-0.2, 0.2, 2))
         r = prr.step(scene.render(dot_uv=dot))
         assert r.laser_px > 0, f'seed {seed}'

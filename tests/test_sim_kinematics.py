@@ -1,11 +1,16 @@
 """Analytic FK/IK of the RLP against itself and against pybullet's link frames."""
+import pathlib
+import sys
+
 import numpy as np
 import pybullet as p
 import pytest
 
-from rlp_sim_pkg import kinematics as K
-from rlp_sim_pkg.geometry import ray_plane
-from rlp_sim_pkg.robot import Robot
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
+
+from rlp_sim_pkg import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import ray_plane  # noqa: E402
+from rlp_sim_pkg.robot import Robot  # noqa: E402
 
 
 @pytest.fixture()

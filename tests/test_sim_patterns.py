@@ -1,9 +1,14 @@
 """The 20 patterns of the paper and user shapes: geometry, rasterization, the CLI."""
+import pathlib
+import sys
+
 import numpy as np
 import pytest
 
-from rlp_sim_pkg import patterns as P
-from rlp_sim_pkg import patterns_cli
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
+
+from rlp_sim_pkg import patterns as P  # noqa: E402
+from rlp_sim_pkg import patterns_cli  # noqa: E402
 
 ALL = list(P.PATTERNS)
 

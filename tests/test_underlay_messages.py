@@ -112,6 +112,14 @@ def test_wrong_value_on_assignment_raises_and_keeps_old_value():
     assert point.x == 1.5
 
 
+def test_nan_and_inf_are_valid_floats():
+    # perception publishes NaN when the laser spot is not seen.
+    point = Point(x=float('nan'), y=float('inf'), z=-float('inf'))
+    back = deserialize_message(serialize_message(point), Point)
+    assert back.x != back.x and back.y == float('inf') and back.z == -float('inf')
+    assert Float32(data=float('nan')).data != Float32(data=float('nan')).data
+
+
 def test_check_fields_false_skips_the_checks_but_still_converts():
     # rclpy's check_fields=False (Iron and later): no assertions, same stored types.
     msg = JointState(check_fields=False, position=[1, 2])

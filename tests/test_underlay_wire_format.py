@@ -176,3 +176,4 @@ def test_participant_entities_info_round_trip():
     back = deserialize_message(data, ParticipantEntitiesInfo)
     assert back == info
     assert back.node_entities_info_seq[0].writer_gid_seq[1].data.tolist() == list(range(16))
+    assert Gid(data=bytes(range(16))) == gid   # a DDS GUID's 16 bytes are accepted as such

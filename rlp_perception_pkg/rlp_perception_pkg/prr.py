@@ -14,7 +14,8 @@ Algorithm 1 applied sequentially, with the memory image I_t^reduce standing in f
 
 The memory's background is frozen at the episode's first frame and reductions only
 paint board colour onto the board, so the memory's plane mask is that of the first frame:
-it is computed once per episode, at reset, and each step costs only lines 5-10.
+it is computed once per episode, at reset, and each step costs only lines 5-10 (line 9
+of Algorithm 1 likewise repeats lines 5-7 only, reusing B_t^plane).
 
 The pattern is the dark pixels of the first frame inside the plane mask. It is tracked
 as a mask (the red dot is dark in gray too, so re-thresholding the memory would count
@@ -33,9 +34,10 @@ _RED_AS_BLUE_HUE = 120
 
 @dataclass(frozen=True)
 class PRRParams:
-    """Thresholds and kernel sizes. The defaults suit 96 x 96 frames of a white or
-    near-white board (a lit render may be as dark as gray 160), black strokes and a
-    saturated red dot, on any background, from pybullet's camera or the fast renderer."""
+    """Thresholds and kernel sizes. The defaults suit 96 x 96 frames of a white board
+    (gray 255 from both of the simulator's renderers; down to about 200 still works),
+    black 2 cm strokes and a saturated red dot, on a background that is darker than the
+    board or colourful (the simulator's is at most 150 in every channel)."""
 
     blur_ksize: int = 3            # Gaussian kernel of line 2 (odd), sigma from the size
     plane_gray_min: int = 180      # line 3: the blurred gray of board pixels is >= this
@@ -50,6 +52,19 @@ class PRRParams:
     laser_val_min: int = 60        # line 6: HSV value >= this (0..255): the dot over a
     #                                stroke is darker red but still the dot
     pattern_val_max: int = 100     # pattern pixels: HSV value (max of R, G, B) <= this
+
+    def __post_init__(self):
+        for name in ('blur_ksize', 'close_ksize', 'open_ksize'):
+            size = getattr(self, name)
+            if not (isinstance(size, int) and size >= 1 and size % 2 == 1):
+                raise ValueError(f'{name} must be an odd positive integer, got {size!r}')
+        for name in ('plane_gray_min', 'plane_sat_max', 'laser_sat_min', 'laser_val_min',
+                     'pattern_val_max'):
+            if not 0 <= getattr(self, name) <= 255:
+                raise ValueError(f'{name} must be within 0..255, got {getattr(self, name)!r}')
+        if not 0 <= self.laser_hue_halfwidth < 90:
+            raise ValueError(f'laser_hue_halfwidth must be within 0..89, '
+                             f'got {self.laser_hue_halfwidth!r}')
 
 
 def plane_mask(frame, params=PRRParams()):
@@ -99,7 +114,8 @@ def pattern_mask(frame, plane, params=PRRParams()):
 
 
 def board_colour(frame, plane, params=PRRParams()):
-    """The board's colour: the median of the plane's bright, unsaturated pixels."""
+    """The board's colour: the median of the plane's bright (HSV value), unsaturated
+    pixels; white if there are none."""
     hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
     white = cv2.bitwise_and(plane, cv2.bitwise_and(
         cv2.inRange(hsv[..., 2], params.plane_gray_min, 255),
@@ -112,8 +128,7 @@ def board_colour(frame, plane, params=PRRParams()):
 
 @dataclass
 class PRRBatchResult:
-    """One step of N environments. Arrays are fresh (not reused by later steps) except
-    where noted."""
+    """One step of N environments. Later steps and resets leave these arrays alone."""
 
     image: np.ndarray         # N x H x W x 3 uint8: I_{t+1}^reduce
     laser: np.ndarray         # N x H x W uint8 {0, 255}: B_{t+1}^laser (on the plane)
@@ -145,6 +160,8 @@ class BatchPRR:
         self._laser = np.zeros((rows, width), np.uint8)       # B^laser of the last frame
         self.pattern_px = np.zeros(num_envs, np.int64)
         self.remaining_px = np.zeros(num_envs, np.int64)
+        self.centroid = np.full((num_envs, 2), np.nan)        # of the last laser mask
+        self.board_colour = np.zeros((num_envs, 3), np.uint8)  # what reduction paints
         self._started = np.zeros(num_envs, bool)
 
     memory = property(lambda self: self._frames(self._memory))
@@ -165,8 +182,10 @@ class BatchPRR:
             pattern = cv2.subtract(pattern_mask(frame, plane, p), laser)
             self.memory[i], self.plane[i], self.laser[i], self.pattern[i] = (
                 frame, plane, laser, pattern)
-            self._frames(self._board)[i] = board_colour(frame, plane, p)
+            self.board_colour[i] = board_colour(frame, plane, p)
+            self._frames(self._board)[i] = self.board_colour[i]
             self.pattern_px[i] = self.remaining_px[i] = cv2.countNonZero(pattern)
+            self.centroid[i] = _per_frame_centroids(laser, 1, self.height)[1][0]
             self._started[i] = True
         return self.memory[ids].copy()
 
@@ -185,6 +204,7 @@ class BatchPRR:
         laser_px, centroid = _per_frame_centroids(laser, self.num_envs, self.height)
         overlap_px = _per_frame_counts(hits, self.num_envs)
         self.remaining_px -= overlap_px
+        self.centroid = centroid
         return PRRBatchResult(self.memory.copy(), self.laser, laser_px, overlap_px, centroid,
                               self.remaining_px.copy(), self.pattern_px.copy())
 
@@ -232,7 +252,31 @@ class PRR:
 
     @property
     def pattern(self):
+        """The pattern pixels not reduced yet (uint8 mask)."""
         return self._batch.pattern[0]
+
+    @property
+    def laser(self):
+        """The last frame's laser mask (uint8)."""
+        return self._batch.laser[0]
+
+    @property
+    def centroid(self):
+        """The last frame's laser centroid (x, y), NaN if none."""
+        return tuple(float(c) for c in self._batch.centroid[0])
+
+    @property
+    def board_colour(self):
+        """The RGB colour reduction paints, estimated from the first frame."""
+        return self._batch.board_colour[0]
+
+    @property
+    def pattern_px(self):
+        return int(self._batch.pattern_px[0])
+
+    @property
+    def remaining_px(self):
+        return int(self._batch.remaining_px[0])
 
     def reset(self, first_frame):
         """Start an episode; first_frame (H x W x 3) is the initial pattern image."""
@@ -262,6 +306,10 @@ def _per_frame_centroids(mask, n, h):
     if points is None:
         return count, centroid
     points = points.reshape(-1, 2)
+    if n == 1:
+        count[0] = len(points)
+        centroid[0] = points.mean(axis=0)
+        return count, centroid
     frame = points[:, 1] // h
     count += np.bincount(frame, minlength=n)
     seen = count > 0

@@ -2,7 +2,8 @@
 
 Per step t -> t+1, from PRR's pixel counts:
 
-  e   = (sum B_{t+1}^laser - sum(B_t^pattern AND B_{t+1}^laser) + eps) / (sum B_{t+1}^laser + eps)
+  e   = (laser_px - overlap_px + eps) / (laser_px + eps)
+        laser_px = sum B_{t+1}^laser, overlap_px = sum(B_t^pattern AND B_{t+1}^laser)
   r_p = exp(-3 e)                        (SDC: r_p * (1 - exp(-20 tau)))
   r_c = exp(-5 / (combo + eps))
   r_m = exp(-5 miss)
@@ -12,6 +13,9 @@ combo and miss enter the reward as they stand before the step, then are updated
 (Algorithm 2 computes the reward on line 13 and updates the counts on lines 14-17): a
 step that covers at least one pattern pixel is a reduction (combo + 1, miss = 0),
 any other step is a miss (miss + 1, combo = 0).
+
+tau is the episode's randomization level in 0..1 (the sigmoid of the policy's tau
+action), given to reset(); without it r_p is not scaled.
 
 An episode is terminated when the laser is not on the plane or miss exceeds 40, and
 truncated after 256 steps; the two flags are independent, as in Gymnasium.

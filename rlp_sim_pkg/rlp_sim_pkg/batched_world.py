@@ -60,6 +60,7 @@ class BatchedWorld:
         self.laser = np.zeros(self.n, bool)
         if renderer == 'pybullet':
             self.worlds = [World(width, height, 'pybullet') for _ in range(self.n)]
+            self._last = [None] * self.n          # each world's latest Frame
             return
         self.q = np.zeros((self.n, 2))
         self.v = np.zeros((self.n, 2))
@@ -99,7 +100,6 @@ class BatchedWorld:
         self.index[i] = 0
         self.laser[i] = False
         if self.renderer == 'pybullet':
-            self._last = getattr(self, '_last', [None] * self.n)
             self._last[i] = self.worlds[i].reset(seed, tau, pattern)
             self.scenes[i] = self.worlds[i].scene
             return

@@ -4,7 +4,6 @@ import pathlib
 import sys
 
 import cv2
-import numpy as np
 
 from . import patterns as P
 

@@ -3,19 +3,18 @@ import numpy as np
 
 
 def perlin(size, cells, rng):
-    """Perlin noise on a size x size grid with `cells` lattice cells across, in about [-0.7, 0.7]."""
+    """Perlin noise on a size x size grid, `cells` lattice cells across; about [-0.7, 0.7]."""
     cells = max(1, int(cells))
     angles = rng.uniform(0.0, 2 * np.pi, (cells + 1, cells + 1))
     grad = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     t = (np.arange(size) + 0.5) * (cells / size)
     i = np.minimum(t.astype(int), cells - 1)
     f = t - i
-    # lattice corner indices and offsets for every (row, col)
-    iy, ix = i[:, None], i[None, :]
     fy, fx = f[:, None], f[None, :]
 
     def corner(dy, dx):
-        g = grad[iy + dy, ix + dx]
+        # gradients of each pixel's (dy, dx) lattice corner: two 1-D gathers, not a 2-D one
+        g = np.take(np.take(grad, i + dy, axis=0), i + dx, axis=1)
         return g[..., 0] * (fx - dx) + g[..., 1] * (fy - dy)
 
     def fade(x):

@@ -10,7 +10,6 @@
 """
 import numpy as np
 
-from . import kinematics as K
 from .geometry import ray_plane
 
 STATE_DIM = 25
@@ -21,13 +20,6 @@ def scene_part(scene):
     return np.concatenate([scene.base_position, [scene.base_yaw], scene.camera_position,
                            scene.camera_rpy, scene.board_position, scene.board_angles,
                            scene.texture_offset, [scene.texture_rotation]])
-
-
-def beam_in_world(scene, q):
-    """Beam origin and direction in the world for joint angles q (..., 2)."""
-    d = K.base_to_world(K.beam_direction(q[..., 0], q[..., 1]), np.zeros(3), scene.base_yaw)
-    o = K.base_to_world(K.TILT_ORIGIN, scene.base_position, scene.base_yaw)
-    return o, d
 
 
 def laser_point(origin, direction, board_position, board_normal):

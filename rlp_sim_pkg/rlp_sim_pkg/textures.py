@@ -5,7 +5,7 @@ from . import patterns as P
 from .perlin import background_texture
 
 BOARD_TEXTURE_PX = 256          # 2 mm texels; a 2 cm stroke is 10 texels wide
-BACKGROUND_TEXTURE_PX = 192     # 1.6 cm texels over the 3 m background
+BACKGROUND_TEXTURE_PX = 128     # 2.3 cm texels over the 3 m background (it is only noise)
 
 
 def board_texture(scene, pattern=None, size=BOARD_TEXTURE_PX):

@@ -19,7 +19,7 @@ from .motion import SUBSTEPS, DT
 from .pybullet_scene import PybulletScene, camera_image
 from .robot import Robot
 from .scene import sample_scene
-from .state import STATE_DIM, beam_in_world, laser_point, scene_part
+from .state import STATE_DIM, laser_point, scene_part
 from .textures import board_texture, scene_background
 
 RENDERERS = ('pybullet', 'fast')
@@ -115,12 +115,11 @@ class World:
 
     def _frame(self):
         q, v = self.robot.joints()
-        hit_world = self.beam_hit()
-        shown = hit_world if self.laser else None
+        origin, direction = self.robot.beam()
+        shown = self.bodies.ray(origin, direction) if self.laser else None
         hit = np.full(2, np.nan) if shown is None else self.scene.world_to_plane(shown)
         if shown is not None:
             self.coverage.cover(hit)
-        origin, direction = self.robot.beam()
         lp = laser_point(origin, direction, self.scene.board_position,
                          self.scene.board_rotation[:, 2])
         state = np.concatenate([q, v, self._scene_state, lp])

@@ -41,6 +41,7 @@ class _RunningProcess:
         self.logger = launch_logging.get_logger(label)
         self.child = None
         self.stopping = False
+        self.timers = []  # escalation timers, cancelled once the process has exited
 
 
 class LaunchService:
@@ -212,6 +213,8 @@ class LaunchService:
     def _on_exit(self, proc, returncode):
         if proc in self._running:
             self._running.remove(proc)
+        for timer in proc.timers:
+            timer.cancel()
         pid = proc.child.pid
         if returncode == 0:
             proc.logger.info(f'process has finished cleanly [pid {pid}]')
@@ -257,10 +260,12 @@ class LaunchService:
                 self._send(proc, signum)
 
         # Worded as ROS 2 words them: '5' for SIGTERM, then the total, '10.0', for SIGKILL.
-        self.call_later(term_after, lambda: escalate(
-            f'{term_after:g}', 'SIGINT', signal.SIGTERM), cancel_on_shutdown=False)
-        self.call_later(kill_after, lambda: escalate(
-            f'{kill_after}', 'SIGTERM', signal.SIGKILL), cancel_on_shutdown=False)
+        proc.timers = [
+            self.call_later(term_after, lambda: escalate(
+                f'{term_after:g}', 'SIGINT', signal.SIGTERM), cancel_on_shutdown=False),
+            self.call_later(kill_after, lambda: escalate(
+                f'{kill_after}', 'SIGTERM', signal.SIGKILL), cancel_on_shutdown=False),
+        ]
 
     def _send(self, proc, signum):
         proc.logger.info(

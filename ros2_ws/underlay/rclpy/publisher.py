@@ -17,6 +17,7 @@ class Publisher:
         qos = dds.endpoint_qos(qos_profile, dds.topic_user_data(msg_type._TYPE_HASH))
         self._writer = DataWriter(node.context._participant, dds_topic, qos)
         self._gid = dds.guid_bytes(self._writer)
+        self._serializer = dds.Serializer(msg_type._dds_type)
 
     @property
     def topic_name(self):
@@ -37,7 +38,7 @@ class Publisher:
         if not self._node.context.ok():
             from rclpy._rclpy_pybind11 import RCLError
             raise RCLError('publisher is invalid: the context was shut down')
-        self._writer.write(msg._to_dds())
+        self._serializer.write(self._writer, msg._to_dds())
 
     def get_subscription_count(self):
         return len(self._writer.get_matched_subscriptions())

@@ -3,6 +3,7 @@
 Everything here mirrors what rmw_cyclonedds_cpp does, so that a ROS 2 Jazzy node and an
 underlay node see each other as ordinary ROS 2 peers (ROS2_WIRE_FACTS.md).
 """
+import ctypes
 import os
 import threading
 
@@ -18,6 +19,20 @@ LOCALHOST_CONFIG = """<CycloneDDS><Domain Id="any"><General>
 <Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"""
 
 _domains = {}
+
+
+def _keep_large_buffers():
+    """Stop glibc from handing every image-sized buffer back to the kernel and faulting it in
+    again on the next frame (it quadruples the cost of a 640x480 image)."""
+    try:
+        libc = ctypes.CDLL('libc.so.6')
+        libc.mallopt(-3, 64 << 20)    # M_MMAP_THRESHOLD
+        libc.mallopt(-1, 256 << 20)   # M_TRIM_THRESHOLD
+    except (OSError, AttributeError):
+        pass
+
+
+_keep_large_buffers()
 _domains_lock = threading.Lock()
 
 
@@ -84,7 +99,7 @@ def endpoint_qos(profile, user_data, reader=False):
     if profile.reliability == ReliabilityPolicy.BEST_EFFORT:
         policies.append(Policy.Reliability.BestEffort)
     else:
-        policies.append(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)))
+        policies.append(Policy.Reliability.Reliable(max_blocking_time=duration(infinite=True)))
     if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
         policies.append(Policy.Durability.TransientLocal)
     else:
@@ -181,3 +196,25 @@ def _xt_member(annotation, cache):
         if sub is not holder.subtype:
             return idl_types.array[sub, holder.length]
     return annotation
+
+
+class Serializer:
+    """Serializes samples into one reused buffer and writes the bytes (XCDR1).
+
+    cyclonedds-python's DataWriter.write starts from a 512-byte buffer and doubles it for
+    every sample, which costs more than the copy itself for images.
+    """
+
+    def __init__(self, dds_type):
+        from cyclonedds.idl._support import Buffer
+        self._idl = dds_type.__idl__
+        self._buffer = Buffer()
+
+    def write(self, writer, sample):
+        from cyclonedds._clayer import ddspy_write
+        from cyclonedds.core import DDSException
+        data = self._idl.serialize(sample, use_version_2=False, buffer=self._buffer)
+        padding = -len(data) % 4
+        ret = ddspy_write(writer._ref, data + b'\0' * padding if padding else data)
+        if ret < 0:
+            raise DDSException(ret, f'Occurred while writing a sample to {writer!r}')

@@ -43,12 +43,18 @@ class CliNode:
         self.spin_for(self._spin_time)
         return self.node
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, exc, tb):
+        # A signal (SIGINT, SIGTERM) shuts rclpy down under a running verb; whatever the verb
+        # was doing then fails. That is the normal way to stop, not an error to show.
+        stopped_by_signal = exc_type is not None and not rclpy.ok()
         try:
             self.node.destroy_node()
+        except Exception:
+            if not stopped_by_signal:
+                raise
         finally:
             rclpy.try_shutdown()
-        return False
+        return stopped_by_signal and issubclass(exc_type, Exception)
 
     def spin_for(self, seconds):
         deadline = time.monotonic() + seconds

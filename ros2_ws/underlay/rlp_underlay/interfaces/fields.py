@@ -58,8 +58,9 @@ def element_check(t: Type, resolve):
         return ((lambda v: isinstance(v, int) and lo <= v < hi),
                 f"of type 'int' and an integer in [{lo}, {hi - 1}]")
     top = _FLOAT_MAX[base]
-    return ((lambda v: isinstance(v, float) and (-top <= v <= top or math.isinf(v))),
-            f"of type 'float' and in [{-top}, {top}] or infinite")
+    # Written so that NaN passes, as in rclpy (a NaN compares false either way).
+    return ((lambda v: isinstance(v, float) and (not (v < -top or v > top) or math.isinf(v))),
+            f"of type 'float' and each float in [{-top:.6e}, {top:.6e}]")
 
 
 def _is_sequence(value) -> bool:
@@ -200,6 +201,8 @@ class NumericArrayCodec(FieldCodec):
 
     def convert(self, value, check=True):
         n = self.type.size
+        if isinstance(value, (bytes, bytearray)) and self.numpy_dtype == numpy.uint8:
+            value = numpy.frombuffer(value, numpy.uint8).copy()   # e.g. a 16-byte Gid
         if isinstance(value, numpy.ndarray):
             if value.dtype != self.numpy_dtype:
                 raise AssertionError(f"The '{self.name}' numpy.ndarray() must have the dtype "

@@ -69,7 +69,7 @@ def main(args):
 
     arguments = list(args.launch_arguments)
     # One argument, or a first argument that is an existing file: `ros2 launch PATH [args]`.
-    if args.launch_file_name is None or os.path.exists(args.package_name) \
+    if args.launch_file_name is None or os.path.isfile(args.package_name) \
             or ':=' in args.launch_file_name:
         path = args.package_name
         if args.launch_file_name is not None:

@@ -1,0 +1,145 @@
+"""perception_node: camera frames in; the PRR image, laser pixel, SPR reward and
+remaining ratio out (DESIGN.md sections 2 and 5).
+
+    /camera/image_raw  sensor_msgs/Image, rgb8 | bgr8 | rgba8, any size (sensor-data QoS)
+                       -> resized to image_width x image_height (96 x 96) -> PRR step
+    /prr/image         sensor_msgs/Image rgb8: I_reduce
+    /prr/laser_pixel   geometry_msgs/PointStamped: x, y the laser centroid in pixels of
+                       /prr/image, z its area in pixels; x, y NaN (z 0) when not seen
+    /prr/reward        std_msgs/Float32: the SPR reward of the step
+    /prr/remaining     std_msgs/Float32: remaining / initial pattern pixels (eq 25)
+    /rlp/start         std_srvs/Trigger: the next frame is the initial pattern of a new
+                       episode (so is the very first frame the node gets)
+
+Image and PointStamped carry the camera frame's header. The first frame of an episode
+gives /prr/image, /prr/laser_pixel and /prr/remaining (1.0, or 0.0 if it shows no
+pattern) but no reward: a reward needs a step. A frame that cannot be used is dropped
+with a rate-limited warning naming the problem; the next good frame is processed as usual.
+"""
+import dataclasses
+import math
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float32
+from std_srvs.srv import Trigger
+
+from . import image_msgs
+from .metrics import remaining_ratio
+from .prr import PRR, PRRParams
+from .reward import SPRReward
+
+# Outputs are reliable, depth 10: they reach reliable and best-effort subscribers alike.
+OUTPUT_QOS = 10
+
+
+class ThrottledLog:
+    """At most one warning per reason every `period` seconds, with a count of the rest."""
+
+    def __init__(self, logger, period=2.0):
+        self.logger = logger
+        self.period = period
+        self._last = {}
+        self._suppressed = {}
+
+    def warning(self, reason, message):
+        now = time.monotonic()
+        if now - self._last.get(reason, -math.inf) < self.period:
+            self._suppressed[reason] = self._suppressed.get(reason, 0) + 1
+            return
+        more = self._suppressed.pop(reason, 0)
+        self._last[reason] = now
+        self.logger.warning(message + (f' ({more} more since the last report)' if more else ''))
+
+
+class PerceptionNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('perception_node', **kwargs)
+        self.width = self.declare_parameter('image_width', 96).value
+        self.height = self.declare_parameter('image_height', 96).value
+        start_service = self.declare_parameter('start_service', '/rlp/start').value
+        log_period = self.declare_parameter('log_period_s', 2.0).value
+        # Every PRR threshold is a parameter prr.<name>, e.g. prr.plane_gray_min.
+        params = PRRParams(**{f.name: self.declare_parameter(f'prr.{f.name}', f.default).value
+                              for f in dataclasses.fields(PRRParams)})
+        if self.width < 1 or self.height < 1:
+            raise ValueError(f'image_width and image_height must be positive, got '
+                             f'{self.width} x {self.height}')
+
+        self.prr = PRR(self.height, self.width, params)
+        self.reward = SPRReward()
+        self.episode_pending = True         # the first frame starts the first episode
+        self.episodes = 0
+        self.dropped = {}                   # reason -> count
+        self.log = ThrottledLog(self.get_logger(), log_period)
+
+        self.image_pub = self.create_publisher(Image, '/prr/image', OUTPUT_QOS)
+        self.pixel_pub = self.create_publisher(PointStamped, '/prr/laser_pixel', OUTPUT_QOS)
+        self.reward_pub = self.create_publisher(Float32, '/prr/reward', OUTPUT_QOS)
+        self.remaining_pub = self.create_publisher(Float32, '/prr/remaining', OUTPUT_QOS)
+        self.create_subscription(Image, '/camera/image_raw', self.on_image,
+                                 qos_profile_sensor_data)
+        self.create_service(Trigger, start_service, self.on_start)
+
+    def on_start(self, request, response):
+        self.episode_pending = True
+        response.success = True
+        response.message = 'the next camera frame starts the episode'
+        return response
+
+    def on_image(self, msg):
+        try:
+            frame = image_msgs.resize(image_msgs.decode(msg), self.width, self.height)
+        except image_msgs.BadImage as bad:
+            self.dropped[bad.reason] = self.dropped.get(bad.reason, 0) + 1
+            self.log.warning(bad.reason, f'dropped a /camera/image_raw frame: {bad}')
+            return
+        if self.episode_pending:
+            self.episode_pending = False
+            self.episodes += 1
+            image = self.prr.reset(frame)
+            self.reward.reset()
+            self.publish(msg.header, image, self.prr.centroid,
+                         int((self.prr.laser > 0).sum()), None,
+                         remaining_ratio(self.prr.remaining_px, self.prr.pattern_px))
+            return
+        r = self.prr.step(frame)
+        step = self.reward.step(r.laser_px, r.overlap_px)
+        self.publish(msg.header, r.image, r.centroid, r.laser_px, float(step.reward[0]),
+                     remaining_ratio(r.remaining_px, r.pattern_px))
+
+    def publish(self, header, image, centroid, area, reward, remaining):
+        self.image_pub.publish(image_msgs.encode(image, header))
+        point = PointStamped()
+        point.header = header
+        point.point.x, point.point.y = float(centroid[0]), float(centroid[1])
+        point.point.z = float(area)
+        self.pixel_pub.publish(point)
+        if reward is not None:
+            self.reward_pub.publish(Float32(data=reward))
+        self.remaining_pub.publish(Float32(data=float(remaining)))
+
+
+def main(args=None):
+    try:
+        with rclpy.init(args=args):
+            try:
+                node = PerceptionNode()
+            except ValueError as bad:       # a bad parameter: one line, not a traceback
+                print(f'perception_node: {bad}', file=sys.stderr)
+                return 2
+            rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,198 @@
+"""sim_node: the simulated RLP and camera on the ROS 2 graph (DESIGN.md section 2).
+
+Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame; follows
+/rlp/joint_command (JointState: names + positions, clamped to the joint limits) and
+/rlp/laser (Bool); /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with
+the current parameters and the `seed` parameter if it was set since the last start, else
+the previous episode's seed + 1.
+
+Parameters: pattern (name, superformula:... or PNG path), tau [0, 1], seed (>= 0),
+rate (frames per wall-clock second; each frame is 1/20 s of simulated time, so 20 is real
+time), image_width, image_height, renderer (pybullet | fast). pattern, tau, size and
+renderer apply from the next /rlp/start; rate applies at once.
+"""
+import math
+import sys
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from . import kinematics as K
+from . import patterns as P
+from .world import RENDERERS, World
+
+MAX_IMAGE_SIDE = 1024
+
+
+def check_parameter(name, value):
+    """None if `value` is acceptable for parameter `name`, else the reason."""
+    if name == 'pattern':
+        try:
+            P.resolve(value)
+        except (ValueError, TypeError) as e:
+            return str(e)
+    elif name == 'tau':
+        if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+            return f'tau must be a number in [0, 1], got {value!r}'
+    elif name == 'seed':
+        if not isinstance(value, int) or value < 0:
+            return f'seed must be an integer >= 0, got {value!r}'
+    elif name == 'rate':
+        if not isinstance(value, (int, float)) or not 0.0 < value <= 1000.0:
+            return f'rate must be in (0, 1000] frames/s, got {value!r}'
+    elif name in ('image_width', 'image_height'):
+        if not isinstance(value, int) or not 8 <= value <= MAX_IMAGE_SIDE:
+            return f'{name} must be an integer in [8, {MAX_IMAGE_SIDE}], got {value!r}'
+    elif name == 'renderer':
+        if value not in RENDERERS:
+            return f'renderer must be one of {", ".join(RENDERERS)}, got {value!r}'
+    return None
+
+
+class SimNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('sim_node', **kwargs)
+        defaults = dict(pattern='circle', tau=0.0, seed=0, rate=20.0, image_width=96,
+                        image_height=96, renderer='pybullet')
+        for name, value in defaults.items():
+            self.declare_parameter(name, value)
+        for name in defaults:
+            reason = check_parameter(name, self.get_parameter(name).value)
+            if reason:
+                raise ValueError(reason)
+        self._seed_given = True
+        self._episode_seed = None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.image_pub = self.create_publisher(Image, '/camera/image_raw', qos_profile_sensor_data)
+        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self.create_subscription(JointState, '/rlp/joint_command', self._on_command, 10)
+        self.create_subscription(Bool, '/rlp/laser', self._on_laser, 10)
+        self.create_service(Trigger, '/rlp/start', self._on_start)
+
+        self.world = None
+        self._new_episode()
+        self.timer = self.create_timer(1.0 / self.get_parameter('rate').value, self._tick)
+        self.get_logger().info(
+            f'sim_node: {self.world.renderer} renderer, {self.world.width}x{self.world.height} '
+            f'at {self.get_parameter("rate").value:g} frames/s; pattern '
+            f'{self.get_parameter("pattern").value!r}, tau {self.world.scene.tau:g}')
+
+    # ---- episodes -----------------------------------------------------------------------
+    def _new_episode(self):
+        par = {n: self.get_parameter(n).value for n in
+               ('pattern', 'tau', 'seed', 'image_width', 'image_height', 'renderer')}
+        size = (par['image_width'], par['image_height'], par['renderer'])
+        if self.world is None or (self.world.width, self.world.height,
+                                  self.world.renderer) != size:
+            if self.world is not None:
+                self.world.close()
+            self.world = World(*size)
+        if self._seed_given or self._episode_seed is None:
+            self._episode_seed = par['seed']
+        else:
+            self._episode_seed += 1
+        self._seed_given = False
+        self.frame = self.world.reset(self._episode_seed, float(par['tau']), par['pattern'])
+        self.targets = self.frame.joints.copy()
+        self.laser = False
+        return par
+
+    def _on_start(self, request, response):
+        par = self._new_episode()
+        response.success = True
+        response.message = (f'episode started: seed {self._episode_seed}, tau {par["tau"]:g}, '
+                            f'pattern {par["pattern"]}')
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_set_parameters(self, params):
+        for p in params:
+            reason = check_parameter(p.name, p.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        for p in params:
+            if p.name == 'seed':
+                self._seed_given = True
+            elif p.name == 'rate':
+                self.timer.cancel()
+                self.destroy_timer(self.timer)
+                self.timer = self.create_timer(1.0 / p.value, self._tick)
+        return SetParametersResult(successful=True)
+
+    # ---- commands -----------------------------------------------------------------------
+    def _on_command(self, msg):
+        names, positions = list(msg.name), list(msg.position)
+        reason = None
+        if not names or len(names) != len(positions):
+            reason = f'{len(names)} names but {len(positions)} positions'
+        elif set(names) - set(K.JOINT_NAMES) or len(set(names)) != len(names):
+            reason = f'joint names must be distinct and among {list(K.JOINT_NAMES)}, got {names}'
+        elif not all(math.isfinite(v) for v in positions):
+            reason = f'non-finite position in {positions}'
+        if reason:
+            self.get_logger().warning(f'ignored /rlp/joint_command: {reason}',
+                                      throttle_duration_sec=2.0)
+            return
+        for name, value in zip(names, positions):
+            self.targets[K.JOINT_NAMES.index(name)] = value
+        self.targets = np.array(K.clip_to_limits(*self.targets))
+
+    def _on_laser(self, msg):
+        self.laser = bool(msg.data)
+
+    # ---- frames -------------------------------------------------------------------------
+    def _tick(self):
+        self.frame = self.world.step(self.targets, self.laser)
+        stamp = self.get_clock().now().to_msg()
+        img = self.frame.image
+        msg = Image()
+        msg.header.stamp = stamp
+        msg.header.frame_id = 'camera'
+        msg.height, msg.width = img.shape[:2]
+        msg.encoding = 'rgb8'
+        msg.is_bigendian = 0
+        msg.step = msg.width * 3
+        msg.data = img.tobytes()
+        self.image_pub.publish(msg)
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(K.JOINT_NAMES)
+        js.position = [float(v) for v in self.frame.joints]
+        js.velocity = [float(v) for v in self.frame.velocities]
+        self.joint_pub.publish(js)
+
+    def destroy_node(self):
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+        super().destroy_node()
+
+
+def main(args=None):
+    try:
+        with rclpy.init(args=args):
+            try:
+                node = SimNode()
+            except ValueError as e:
+                print(f'sim_node: error: {e}', file=sys.stderr)
+                return 2
+            try:
+                rclpy.spin(node)
+            finally:
+                node.destroy_node()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,269 @@
+"""driver_node in-process with rclpy against the board emulator over a real pty.
+
+Each test has its own rclpy Context and executor (tests/rclpy_helpers.py); every wait is a
+deadline on an observed condition; every process and thread is stopped in a finalizer.
+"""
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+import tty
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+
+from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))
+
+from rlp_driver_pkg import protocol as P  # noqa: E402
+from rlp_driver_pkg.driver_node import DOWN, UP, DriverNode  # noqa: E402
+from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
+from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
+
+NAMES = ['pan_joint', 'tilt_joint']
+
+
+@pytest.fixture()
+def board(tmp_path):
+    emu = BoardEmulator(link=tmp_path / 'ttyRLP').start()
+    yield emu
+    emu.stop()
+
+
+class Probe:
+    """The rest of the graph: publishes commands, records /joint_states and /diagnostics."""
+
+    def __init__(self, context, executor):
+        self.node = Node('probe', context=context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.joint_states = []
+        self.diagnostics = []
+        self.node.create_subscription(JointState, '/joint_states', self.joint_states.append, 50)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
+        self.cmd_pub = self.node.create_publisher(JointState, '/rlp/joint_command', 10)
+        self.laser_pub = self.node.create_publisher(Bool, '/rlp/laser', 10)
+
+    def command(self, positions, names=NAMES):
+        self.cmd_pub.publish(JointState(name=list(names), position=[float(v) for v in positions]))
+
+    def laser(self, on):
+        self.laser_pub.publish(Bool(data=on))
+
+    def spin_commanding(self, predicate, timeout, positions, laser=None, period=0.05):
+        """Spins, commanding at 20 Hz as policy_node does, until predicate() or the deadline."""
+        deadline = time.monotonic() + timeout
+        next_send = 0.0
+        while not predicate():
+            now = time.monotonic()
+            if now > deadline:
+                pytest.fail(f'condition not reached within {timeout} s')
+            if now >= next_send:
+                self.command(positions)
+                if laser is not None:
+                    self.laser(laser)
+                next_send = now + period
+            self.executor.spin_once(timeout_sec=0.01)
+
+
+def start_driver(context, executor, port, **params):
+    overrides = [Parameter('port', value=str(port)), Parameter('reconnect_min_s', value=0.05),
+                 Parameter('reconnect_max_s', value=0.2)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    driver = DriverNode(context=context, parameter_overrides=overrides)
+    executor.add_node(driver)
+    return driver
+
+
+def near(values, target, tol=2e-3):
+    return len(values) == len(target) and all(abs(a - b) <= tol for a, b in zip(values, target))
+
+
+def wait_linked(probe, driver):
+    spin_until(probe.executor, lambda: driver.state == UP and probe.cmd_pub.get_subscription_count() > 0
+               and probe.laser_pub.get_subscription_count() > 0, timeout=10.0)
+
+
+def test_commands_move_the_emulated_joints(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    wait_linked(probe, driver)
+    probe.spin_commanding(lambda: probe.joint_states and near(probe.joint_states[-1].position, [0.3, -0.2]),
+                          5.0, [0.3, -0.2], laser=True)
+    last = probe.joint_states[-1]
+    assert list(last.name) == NAMES and len(last.velocity) == 2
+    assert last.header.stamp.sec > 0
+    assert driver.telemetry.laser
+
+
+def test_diagnostics_report_link_versions_and_counters(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    wait_linked(probe, driver)
+
+    def up_with_values():
+        for array in probe.diagnostics:
+            values = {kv.key: kv.value for kv in array.status[0].values}
+            if values.get('link') == 'up' and 'board_crc_errors' in values:
+                return values
+        return None
+
+    spin_until(executor, up_with_values, timeout=5.0)
+    values = up_with_values()
+    assert values['firmware_version'] == '1.0.0' and values['board_protocol_version'] == '1'
+    for key in ('host_crc_errors', 'host_framing_errors', 'board_framing_errors', 'board_seq_gaps',
+                'watchdog_trips', 'reconnects', 'rejected_commands'):
+        assert key in values
+    assert probe.diagnostics[-1].status[0].hardware_id == str(board.port)
+
+
+def test_bad_commands_rejected_or_clamped_and_the_node_keeps_running(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    wait_linked(probe, driver)
+    probe.spin_commanding(lambda: probe.joint_states and near(probe.joint_states[-1].position, [0.1, 0.1]),
+                          5.0, [0.1, 0.1])
+    for bad in ([math.nan, 0.0], [0.0, math.inf]):
+        probe.command(bad)
+    probe.command([0.0], names=['pan_joint'])                  # missing tilt_joint
+    spin_until(executor, lambda: driver.counts['rejected_commands'] == 3, timeout=3.0)
+    assert near(probe.joint_states[-1].position, [0.1, 0.1])   # nothing moved
+    # Out of range: clamped to the limits (pan +90 deg, tilt -60 deg), not refused.
+    probe.spin_commanding(
+        lambda: near(probe.joint_states[-1].position, [math.pi / 2, -math.pi / 3]), 5.0, [9.0, -9.0])
+    assert driver.counts['clamped_commands'] > 0
+    assert driver.telemetry.rejected == 0                      # nothing bad reached the board
+
+
+def test_laser_off_within_250_ms_after_commands_stop(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    wait_linked(probe, driver)
+    probe.spin_commanding(lambda: driver.telemetry is not None and driver.telemetry.laser, 5.0,
+                          [0.0, 0.0], laser=True)
+    probe.command([0.0, 0.0])
+    stopped = time.monotonic()
+    spin_until(executor, lambda: not driver.telemetry.laser, timeout=2.0)
+    # 250 ms, plus the time to get the last command and the report across the 115200 baud line.
+    assert time.monotonic() - stopped <= 0.25 + 0.05
+
+
+def test_unplug_and_replug_reconnects_with_the_laser_off(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    wait_linked(probe, driver)
+    probe.spin_commanding(lambda: driver.telemetry is not None and driver.telemetry.laser, 5.0,
+                          [0.2, 0.0], laser=True)
+    board.kill()                                               # unplugged
+    probe.spin_commanding(lambda: driver.state == DOWN, 3.0, [0.2, 0.0], laser=True)
+    spin_for(executor, 0.3)                                    # it keeps retrying, and running
+    assert driver.state == DOWN
+
+    replugged = BoardEmulator(link=board.link).start()
+    try:
+        probe.spin_commanding(lambda: driver.state == UP and driver.telemetry is not None, 5.0, [0.2, 0.0])
+        assert driver.counts['reconnects'] == 2
+        # Joint commands alone keep the laser off after the reconnect...
+        seen = []
+        deadline = time.monotonic() + 0.5
+        probe.spin_commanding(lambda: seen.append(driver.telemetry.laser) or time.monotonic() > deadline,
+                              2.0, [0.2, 0.0])
+        assert not any(seen)
+        # ...until a fresh laser command arrives.
+        probe.spin_commanding(lambda: driver.telemetry.laser, 3.0, [0.2, 0.0], laser=True)
+        assert near(probe.joint_states[-1].position, [0.2, 0.0], tol=1e-2)
+    finally:
+        replugged.stop()
+
+
+def test_faulty_line_keeps_commands_flowing_and_counters_rising(context, executor, board):
+    with FaultyLine(board.pty, drop=0.01, flip=0.01, seed=3) as line:
+        probe = Probe(context, executor)
+        driver = start_driver(context, executor, line.port, handshake_timeout_s=0.6)
+        wait_linked(probe, driver)
+        probe.spin_commanding(
+            lambda: (len(probe.joint_states) > 30 and driver.telemetry is not None and driver.telemetry.seq_gaps > 0
+                     and driver.link.decoder.crc_errors + driver.link.decoder.framing_errors > 5
+                     and probe.joint_states and near(probe.joint_states[-1].position, [-0.3, 0.2], tol=1e-2)),
+            10.0, [-0.3, 0.2], laser=True)
+        assert line.dropped and line.flipped
+        t = driver.telemetry
+        assert t.crc_errors + t.framing_errors > 0
+
+
+class OtherVersionBoard:
+    """A pty that answers HELLO as a board speaking protocol version 2 would."""
+
+    def __init__(self):
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        self.port = os.ttyname(self.slave)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        import select
+        decoder = P.StreamDecoder()
+        while not self._stop.is_set():
+            if select.select([self.master], [], [], 0.05)[0]:
+                for frame in decoder.feed(os.read(self.master, 1024)):
+                    if frame.type == P.HELLO:
+                        os.write(self.master, P.encode_frame(P.Heartbeat(), 0, version=2))
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(2.0)
+        os.close(self.master)
+        os.close(self.slave)
+
+
+def test_version_mismatch_is_a_clear_error(context, executor, capfd):
+    board = OtherVersionBoard()
+    try:
+        driver = start_driver(context, executor, board.port)
+        spin_until(executor, lambda: driver.status == 'version mismatch', timeout=5.0)
+        assert driver.state == DOWN and driver.hello is None
+        err = capfd.readouterr().err
+        assert 'protocol version mismatch: the board on' in err and 'speaks version 2' in err
+    finally:
+        executor.remove_node(driver)
+        driver.destroy_node()
+        board.stop()
+
+
+def test_a_missing_port_is_retried_not_fatal(context, executor, tmp_path):
+    driver = start_driver(context, executor, tmp_path / 'no_such_tty')
+    spin_for(executor, 0.3)
+    assert driver.state == DOWN and 'cannot open' in driver.status
+
+
+def test_driver_node_as_a_process_with_ros_args(context, executor, board):
+    """The installed entry point: `python -m` stands in for `ros2 run rlp_driver_pkg driver_node`."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / 'rlp_driver_pkg'),
+                                                        os.environ.get('PYTHONPATH', '')]))
+    proc = subprocess.Popen([sys.executable, '-m', 'rlp_driver_pkg.driver_node', '--ros-args',
+                             '-p', f'port:={board.port}'], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        probe = Probe(context, executor)
+        probe.spin_commanding(lambda: probe.joint_states and near(probe.joint_states[-1].position, [0.25, 0.1]),
+                              15.0, [0.25, 0.1])
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=10)
+        assert proc.returncode == 0, out
+        assert 'Traceback' not in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

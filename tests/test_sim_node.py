@@ -1,0 +1,169 @@
+"""sim_node in-process with rclpy (isolated Context per test, deadlines), and under ros2 run."""
+import math
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
+from test_cli_support import ros2_process  # noqa: F401 (fixture)
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
+
+from rlp_sim_pkg import kinematics as K  # noqa: E402
+from rlp_sim_pkg.sim_node import SimNode  # noqa: E402
+
+NAMES = ['pan_joint', 'tilt_joint']
+
+
+def as_array(msg):
+    return np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+
+
+def red(img):
+    return (img[..., 0] > 200) & (img[..., 1] < 60) & (img[..., 2] < 60)
+
+
+class Probe:
+    """The rest of the graph: commands in, images and joint states out, /rlp/start."""
+
+    def __init__(self, executor):
+        self.node = Node('sim_probe', context=executor.context)
+        executor.add_node(self.node)
+        self.executor = executor
+        self.images, self.joints = [], []
+        self.node.create_subscription(Image, '/camera/image_raw', self.images.append,
+                                      qos_profile_sensor_data)
+        self.node.create_subscription(JointState, '/joint_states', self.joints.append, 50)
+        self.cmd = self.node.create_publisher(JointState, '/rlp/joint_command', 10)
+        self.laser_pub = self.node.create_publisher(Bool, '/rlp/laser', 10)
+        self.start_client = self.node.create_client(Trigger, '/rlp/start')
+
+    def command(self, positions, names=NAMES):
+        self.cmd.publish(JointState(name=list(names), position=[float(v) for v in positions]))
+
+    def laser(self, on):
+        self.laser_pub.publish(Bool(data=bool(on)))
+
+    def fresh_images(self, count=3, timeout=10.0):
+        """Wait for `count` new images; return the last (published after anything before)."""
+        n = len(self.images)
+        spin_until(self.executor, lambda: len(self.images) >= n + count, timeout)
+        return as_array(self.images[-1])
+
+    def start(self):
+        spin_until(self.executor, lambda: self.start_client.service_is_ready(), 10)
+        future = self.start_client.call_async(Trigger.Request())
+        spin_until(self.executor, future.done, 10)
+        return future.result()
+
+
+@pytest.fixture
+def sim(executor):
+    node = SimNode(context=executor.context, parameter_overrides=[
+        Parameter('rate', value=50.0), Parameter('renderer', value='fast')])
+    executor.add_node(node)
+    probe = Probe(executor)
+    spin_until(executor, lambda: len(probe.images) >= 1 and len(probe.joints) >= 1, 15)
+    return node, probe
+
+
+def dot_pixel(img):
+    return np.argwhere(red(img)).mean(axis=0)[::-1]        # (u, v)
+
+
+def test_command_moves_joints_and_the_dot_goes_where_ik_says(sim):
+    node, probe = sim
+    scene = node.world.scene
+    probe.laser(True)
+    for xy in ([0.1, -0.1], [-0.12, 0.05]):
+        target = scene.plane_to_world(np.array(xy))
+        pan, tilt = K.inverse(K.world_to_base(target, scene.base_position, scene.base_yaw))
+        probe.command([pan, tilt])
+
+        def arrived():
+            return probe.joints and np.allclose(probe.joints[-1].position, [pan, tilt], atol=1e-4)
+        spin_until(probe.executor, arrived, 10)
+        img = probe.fresh_images()
+        uv, _ = scene.project(target)
+        assert np.linalg.norm(dot_pixel(img) - uv) < 1.5
+    js = probe.joints[-1]
+    assert list(js.name) == NAMES and len(js.velocity) == 2
+    # beyond the limits: clamped
+    probe.command([3.0, -3.0])
+    spin_until(probe.executor, lambda: np.allclose(
+        probe.joints[-1].position, [K.PAN_LIMITS[1], K.TILT_LIMITS[0]], atol=1e-3), 10)
+    assert all(K.within_limits(*m.position) for m in probe.joints)
+
+
+def test_laser_off_gives_no_red_pixels(sim):
+    node, probe = sim
+    probe.laser(True)
+    spin_until(probe.executor, lambda: red(as_array(probe.images[-1])).any(), 10)
+    probe.laser(False)
+    spin_until(probe.executor, lambda: not red(as_array(probe.images[-1])).any(), 10)
+    assert not red(probe.fresh_images()).any()
+
+
+def test_start_with_a_seed_reproduces_the_first_image(sim):
+    node, probe = sim
+    node.set_parameters([Parameter('tau', value=1.0), Parameter('seed', value=7)])
+    reply = probe.start()
+    assert reply.success and 'seed 7' in reply.message
+    first = probe.fresh_images()
+    probe.command([0.3, 0.1])                                 # disturb the episode
+    probe.fresh_images()
+    reply = probe.start()                                     # no seed given: the next one
+    assert 'seed 8' in reply.message
+    other = probe.fresh_images()
+    assert not np.array_equal(first, other)
+    node.set_parameters([Parameter('seed', value=7)])
+    assert 'seed 7' in probe.start().message
+    assert np.array_equal(probe.fresh_images(), first)
+
+
+def test_bad_commands_are_ignored_and_the_node_keeps_publishing(sim):
+    node, probe = sim
+    before = list(probe.joints[-1].position)
+    for names, positions in [(['pan_joint', 'elbow'], [0.1, 0.1]), (NAMES, [0.1]),
+                             (NAMES, [math.nan, 0.0]), (NAMES, [0.0, math.inf]), ([], [])]:
+        probe.command(positions, names)
+    probe.fresh_images(count=5)
+    assert np.allclose(probe.joints[-1].position, before, atol=1e-3)
+    probe.command([0.2], ['pan_joint'])                       # a good one still works
+    spin_until(probe.executor, lambda: abs(probe.joints[-1].position[0] - 0.2) < 1e-4, 10)
+
+
+def test_bad_parameter_changes_are_refused_with_a_reason(sim):
+    node, _ = sim
+    for name, value, word in [('tau', 2.0, 'tau'), ('pattern', 'triangle', 'valid'),
+                              ('renderer', 'vulkan', 'renderer'), ('rate', -1.0, 'rate'),
+                              ('image_width', 3, 'image_width'), ('seed', -5, 'seed')]:
+        result = node.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful and word in result.reason
+    assert node.set_parameters([Parameter('pattern', value='spark')])[0].successful
+
+
+def test_unknown_pattern_at_start_up_is_a_one_line_error(context):
+    with pytest.raises(ValueError, match='valid: circle, .*spark'):
+        SimNode(context=context, parameter_overrides=[Parameter('pattern', value='triangle')])
+
+
+def test_ros2_run_sim_node_publishes_96x96_images(executor, ros2_process):
+    sizes = []
+    node = Node('sim_run_probe', context=executor.context)
+    node.create_subscription(Image, '/camera/image_raw',
+                             lambda m: sizes.append((m.width, m.height, m.encoding)),
+                             qos_profile_sensor_data)
+    executor.add_node(node)
+    proc = ros2_process('run', 'rlp_sim_pkg', 'sim_node')
+    spin_until(executor, lambda: len(sizes) >= 3, timeout=40)
+    assert set(sizes) == {(96, 96, 'rgb8')}
+    proc.wait_for_line(r'sim_node: pybullet renderer, 96x96')
