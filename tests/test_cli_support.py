@@ -77,12 +77,10 @@ class RunningProcess:
                         return line
                 left = deadline - time.monotonic()
                 if left <= 0 or (self.popen.poll() is not None and not self._reader.is_alive()):
+                    output = textwrap.indent('\n'.join(self.lines), '  ')
                     pytest.fail(f'no line matching {pattern!r} within {timeout} s from '
-                                f'{self.cmd}; output:\n{textwrap.indent(self.output_locked(), "  ")}')
+                                f'{self.cmd}; output:\n{output}')
                 self._changed.wait(min(left, 0.1))
-
-    def output_locked(self):
-        return '\n'.join(self.lines)
 
     def descendants(self):
         try:

@@ -317,3 +317,64 @@ def test_malformed_ros_args_exit_with_code_2_and_one_line():
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and 'no_value_here' in lines[0]
     assert 'Traceback' not in result.stderr
+
+
+def test_destroyed_publisher_leaves_the_graph(context, executor):
+    talker, listener = make_nodes(context, executor, 'talker', 'listener')
+    pub = talker.create_publisher(String, 'short_lived', 10)
+    spin_until(executor, lambda: listener.count_publishers('short_lived') == 1)
+    assert talker.destroy_publisher(pub)
+    spin_until(executor, lambda: listener.count_publishers('short_lived') == 0)
+    assert pub not in talker.publishers
+
+
+def test_domains_are_isolated():
+    contexts = []
+    try:
+        for domain in (201, 202):
+            ctx = Context()
+            rclpy.init(context=ctx, args=[], domain_id=domain)
+            contexts.append(ctx)
+        a = Node('a', context=contexts[0])
+        b = Node('b', context=contexts[1])
+        same = Node('same', context=contexts[0])
+        pub = a.create_publisher(String, 'cross', 10)
+        b.create_subscription(String, 'cross', lambda m: None, 10)
+        same.create_subscription(String, 'cross', lambda m: None, 10)
+        deadline = time.monotonic() + 10
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert contexts[0].get_domain_id() == 201
+        assert pub.get_subscription_count() == 1   # only the node in its own domain
+        assert ('b', '/') not in a.get_node_names_and_namespaces()
+    finally:
+        for ctx in contexts:
+            ctx.try_shutdown()
+
+
+def test_discovery_stays_on_loopback_unless_asked(monkeypatch):
+    from rlp_underlay import dds
+    monkeypatch.delenv('CYCLONEDDS_URI', raising=False)
+    monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE', raising=False)
+    config = dds.discovery_config()
+    assert '<NetworkInterface name="lo"/>' in config
+    assert '<AllowMulticast>false</AllowMulticast>' in config
+    assert '<Peer address="127.0.0.1"/>' in config
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')
+    assert dds.discovery_config() is None          # Cyclone's defaults: the network
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    monkeypatch.setenv('CYCLONEDDS_URI', 'file:///etc/my_cyclone.xml')
+    assert dds.discovery_config() is None          # the user's own file wins
+    monkeypatch.setenv('ROS_DOMAIN_ID', '300')
+    with pytest.raises(ValueError):
+        dds.domain_id_from_env()
+
+
+def test_project_config_file_matches_the_built_in_default():
+    import pathlib
+    import re
+    from rlp_underlay import dds
+    text = (pathlib.Path(__file__).resolve().parents[1] / 'config' / 'cyclonedds.xml').read_text()
+    body = re.sub(r'<!--.*?-->|<\?xml.*?\?>|\s+xmlns="[^"]*"', '', text, flags=re.S)
+    squash = lambda s: re.sub(r'\s+', '', s).replace('Id="any"', '')  # noqa: E731
+    assert squash(body) == squash(dds.LOCALHOST_CONFIG)

@@ -1,4 +1,7 @@
-"""Resource lookups: each resource is a file `<prefix>/share/ament_index/resource_index/<type>/<name>`."""
+"""Resource lookups.
+
+Each resource is a file `<prefix>/share/ament_index/resource_index/<type>/<name>`.
+"""
 import os
 
 from .constants import RESOURCE_INDEX_SUBFOLDER

@@ -5,7 +5,7 @@ from .constants import AMENT_PREFIX_PATH_ENV_VAR
 
 
 def get_search_paths():
-    """Return the existing prefixes of AMENT_PREFIX_PATH; raise EnvironmentError when it is unset."""
+    """The existing prefixes of AMENT_PREFIX_PATH; EnvironmentError when it is unset."""
     ament_prefix_path = os.environ.get(AMENT_PREFIX_PATH_ENV_VAR)
     if not ament_prefix_path:
         raise EnvironmentError(

@@ -1,4 +1,4 @@
-"""Per-run state that actions and substitutions read: launch configurations, environment, service."""
+"""Per-run state read by actions and substitutions: configurations, environment, service."""
 import os
 
 

@@ -50,6 +50,8 @@ class LaunchService:
         self.context = LaunchContext(argv=argv, noninteractive=noninteractive)
         self.context._service = self
         self.debug = debug
+        if debug:
+            launch_logging.set_debug(True)
         self._logger = launch_logging.get_logger('launch')
         self._to_visit = []
         self._posted = queue.Queue()

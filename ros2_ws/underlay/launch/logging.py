@@ -12,6 +12,7 @@ import threading
 _lock = threading.Lock()
 _log_file = None
 _log_dir = None
+_debug = bool(os.environ.get('LAUNCH_DEBUG'))
 
 LEVELS = ('DEBUG', 'INFO', 'WARNING', 'ERROR', 'FATAL')
 
@@ -66,7 +67,7 @@ class Logger:
         write(f'[{level}] [{self.name}]: {msg}')
 
     def debug(self, msg):
-        if os.environ.get('LAUNCH_DEBUG'):
+        if _debug:
             self._log('DEBUG', msg)
 
     def info(self, msg):
@@ -82,6 +83,12 @@ class Logger:
 
     def fatal(self, msg):
         self._log('FATAL', msg)
+
+
+def set_debug(enabled):
+    """`ros2 launch -d`: also print DEBUG lines (tracebacks of launch file errors)."""
+    global _debug
+    _debug = bool(enabled)
 
 
 def get_logger(name='launch'):

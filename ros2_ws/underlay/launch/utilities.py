@@ -6,7 +6,7 @@ from .substitution import Substitution
 
 
 def normalize_to_list_of_substitutions(subs):
-    """Accept a str, a Path, a Substitution or an iterable of those; return a list of Substitutions."""
+    """A str, Path, Substitution or an iterable of those, as a list of Substitutions."""
     from .substitutions.text_substitution import TextSubstitution
 
     def one(item):
@@ -39,7 +39,7 @@ def is_substitution_like(value):
 
 
 def perform_typed(context, value):
-    """A plain value stays as it is; substitutions become a string read as YAML (true -> bool...)."""
+    """A plain value stays as it is; substitutions become text read as YAML ("true" -> True)."""
     if not is_substitution_like(value):
         return value
     import yaml

@@ -1,4 +1,4 @@
-"""ParameterValue and ParameterFile: parameters whose value or file name comes from substitutions."""
+"""ParameterValue and ParameterFile: parameter values and files given by substitutions."""
 from launch.utilities import (
     is_substitution_like, normalize_to_list_of_substitutions, perform_substitutions, perform_typed)
 

@@ -37,6 +37,7 @@ class ExecuteProcess(Action):
                  shell=False, output='log', emulate_tty=False, sigterm_timeout=5,
                  sigkill_timeout=5, respawn=False, respawn_delay=None, prefix=None,
                  on_exit=None, log_cmd=False, cached_output=False, **kwargs):
+        # cached_output is accepted for compatibility: output is always handled line by line.
         super().__init__(**kwargs)
         self.__cmd = [normalize_to_list_of_substitutions(part) for part in cmd]
         self.__name = _subs_or_none(name)

@@ -1,4 +1,4 @@
-"""os.path.join of substitutions: PathJoinSubstitution([FindPackageShare('p'), 'launch', 'x.py'])."""
+"""os.path.join of substitutions, e.g. [FindPackageShare('p'), 'launch', 'x.launch.py']."""
 import os
 
 from ..substitution import Substitution

@@ -30,8 +30,10 @@ def add_arguments(parser):
     parser.add_argument('-l', '--truncate-length', type=int, default=DEFAULT_TRUNCATE_LENGTH,
                         help='The length to truncate arrays, bytes, and string to '
                              f'(default: {DEFAULT_TRUNCATE_LENGTH})')
-    parser.add_argument('--no-arr', action='store_true', help="Don't print array fields of messages")
-    parser.add_argument('--no-str', action='store_true', help="Don't print string fields of messages")
+    parser.add_argument('--no-arr', action='store_true',
+                        help="Don't print array fields of messages")
+    parser.add_argument('--no-str', action='store_true',
+                        help="Don't print string fields of messages")
     parser.add_argument('--flow-style', action='store_true',
                         help='Print collections in the block style (not available with csv format)')
     parser.add_argument('--filter', dest='filter_expr', default=None,
