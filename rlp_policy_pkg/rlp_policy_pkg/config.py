@@ -1,0 +1,93 @@
+"""Every training hyperparameter in one dataclass; `recipe('paper')` is the paper's setup.
+
+The paper (section IV-A) fixes M, T, the learning rates, the minibatch, the epochs, gamma and
+the entropy weight; eq. 10 fixes c1 and c2; eqs. 12-13 fix beta. Everything else here is our
+choice where the paper is silent, marked "ours".
+"""
+import dataclasses
+
+NETWORKS = ('fc', 'lstm', 'lstm2', 'lstm3')
+CURRICULA = ('eie', 'ere', 'lic', 'sdc')
+
+
+@dataclasses.dataclass
+class Config:
+    # --- network (networks.py) ---
+    network: str = 'lstm'          # 'lstm' (paper), 'fc', 'lstm2', 'lstm3': the ablation of Fig. 15
+    hidden: int = 128              # ours: LSTM / FC width of actor and critic (paper silent)
+    init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
+    critic: str = 'q'              # 'q': Q(o, s, a) as in the paper; 'v': V(o, s) (no action input)
+
+    # --- PPO, eqs. 7-10 ---
+    total_frames: int = 10_000_000  # T
+    rollout_frames: int = 4096     # M, all workers together (each collects M / N)
+    minibatch_frames: int = 256    # minibatch size in frames (= minibatch_frames / seq_len sequences)
+    epochs: int = 5
+    seq_len: int = 32              # ours: training sequences are chunks of this many frames
+    gamma: float = 0.99
+    gae_lambda: float = 0.95       # ours: GAE lambda (paper uses GAE, gives no lambda)
+    clip_eps: float = 0.2          # ours: PPO's usual epsilon (paper gives none)
+    c1: float = 1.0                # weight of the squared Bellman error L^QF
+    c2: float = 0.01               # weight of the entropy bonus S
+    actor_lr: float = 5e-5         # CNN, actor core, mean head and log sigma
+    critic_lr: float = 1e-3        # critic core and Q head
+    adam_eps: float = 1e-5         # ours
+    max_grad_norm: float = 0.5     # ours: per optimizer; 0 disables
+    norm_adv: bool = True          # ours: advantages normalized per minibatch
+    q_target: str = 'td0'          # 'td0': r + gamma Q(s', a') of eq. 9; 'lambda': GAE return A + Q
+    bootstrap_truncated: bool = True  # ours: a time-limit end bootstraps from Q(final obs)
+
+    # --- distributed, eqs. 12-13 ---
+    beta: float = 0.05             # workers: w <- beta * w_own + (1 - beta) * w_root
+
+    # --- run ---
+    curriculum: str = 'sdc'
+    envs_per_worker: int = 8       # ours
+    seed: int = 0
+    ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see train.py)
+    max_steps: int = 256           # frames an episode
+
+    def validate(self, workers=1):
+        if self.network not in NETWORKS:
+            raise ValueError(f'network must be one of {NETWORKS}, got {self.network!r}')
+        if self.curriculum not in CURRICULA:
+            raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
+        if self.critic not in ('q', 'v'):
+            raise ValueError(f"critic must be 'q' or 'v', got {self.critic!r}")
+        if self.q_target not in ('td0', 'lambda'):
+            raise ValueError(f"q_target must be 'td0' or 'lambda', got {self.q_target!r}")
+        per_env, rest = divmod(self.rollout_frames, workers * self.envs_per_worker)
+        if rest or per_env % self.seq_len:
+            raise ValueError(
+                f'rollout_frames {self.rollout_frames} must split into {workers} workers x '
+                f'{self.envs_per_worker} envs x a multiple of seq_len {self.seq_len}')
+        if self.minibatch_frames % self.seq_len or self.rollout_frames % self.minibatch_frames:
+            raise ValueError(f'minibatch_frames {self.minibatch_frames} must be a multiple of '
+                             f'seq_len {self.seq_len} and divide rollout_frames')
+        return self
+
+    def steps_per_env(self, workers=1):
+        return self.rollout_frames // (workers * self.envs_per_worker)
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f'unknown config keys {sorted(unknown)}')
+        return cls(**d)
+
+
+RECIPES = {
+    'paper': Config,
+}
+
+
+def recipe(name, **overrides):
+    """The named configuration with `overrides` applied (keyword = Config field)."""
+    if name not in RECIPES:
+        raise ValueError(f'recipe must be one of {sorted(RECIPES)}, got {name!r}')
+    return dataclasses.replace(RECIPES[name](), **overrides)
