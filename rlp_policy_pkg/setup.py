@@ -20,6 +20,9 @@ setup(
     entry_points={
         'console_scripts': [
             'relay = rlp_policy_pkg.relay:main',
+            'evaluate = rlp_policy_pkg.evaluate:main',
+            'policy_node = rlp_policy_pkg.policy_node:main',
+            'train = rlp_policy_pkg.train:main',
         ],
     },
 )

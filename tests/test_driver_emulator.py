@@ -190,9 +190,10 @@ def test_kill_and_restart_is_recovered(board, tmp_path):
         link.close()
 
 
-def test_sigterm_exits_cleanly_and_removes_the_link(board):
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+def test_signal_exits_cleanly_and_removes_the_link(board, signum):
     assert pathlib.Path(board.link).is_symlink()
-    board.proc.send_signal(signal.SIGTERM)
+    board.proc.send_signal(signum)
     assert board.proc.wait(3.0) == 0
     assert not pathlib.Path(board.link).exists()
 

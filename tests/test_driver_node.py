@@ -166,8 +166,16 @@ def test_unplug_and_replug_reconnects_with_the_laser_off(context, executor, boar
                           [0.2, 0.0], laser=True)
     board.kill()                                               # unplugged
     probe.spin_commanding(lambda: driver.state == DOWN, 3.0, [0.2, 0.0], laser=True)
-    spin_for(executor, 0.3)                                    # it keeps retrying, and running
-    assert driver.state == DOWN
+    # It keeps running and retrying, and says so on /diagnostics.
+    def reported_down():
+        for array in probe.diagnostics:
+            status = array.status[0]
+            values = {kv.key: kv.value for kv in status.values}
+            if values['link'] == 'down' and status.level == status.ERROR:
+                return status
+        return None
+    spin_until(executor, reported_down, timeout=3.0)
+    assert driver.state == DOWN and reported_down().message.startswith('link down: ')
 
     replugged = BoardEmulator(link=board.link).start()
     try:
@@ -248,12 +256,21 @@ def test_a_missing_port_is_retried_not_fatal(context, executor, tmp_path):
     assert driver.state == DOWN and 'cannot open' in driver.status
 
 
+def node_command(executable):
+    """`ros2 run rlp_driver_pkg EXE` when the workspace is sourced, else `python -m` on the source."""
+    try:
+        from ament_index_python.packages import get_package_prefix
+        get_package_prefix('rlp_driver_pkg')
+        return ['ros2', 'run', 'rlp_driver_pkg', executable], dict(os.environ)
+    except Exception:   # PackageNotFoundError, or no AMENT_PREFIX_PATH at all
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / 'rlp_driver_pkg'),
+                                                            os.environ.get('PYTHONPATH', '')]))
+        return [sys.executable, '-m', f'rlp_driver_pkg.{executable}'], env
+
+
 def test_driver_node_as_a_process_with_ros_args(context, executor, board):
-    """The installed entry point: `python -m` stands in for `ros2 run rlp_driver_pkg driver_node`."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / 'rlp_driver_pkg'),
-                                                        os.environ.get('PYTHONPATH', '')]))
-    proc = subprocess.Popen([sys.executable, '-m', 'rlp_driver_pkg.driver_node', '--ros-args',
-                             '-p', f'port:={board.port}'], env=env,
+    cmd, env = node_command('driver_node')
+    proc = subprocess.Popen(cmd + ['--ros-args', '-p', f'port:={board.port}'], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         probe = Probe(context, executor)
@@ -267,3 +284,12 @@ def test_driver_node_as_a_process_with_ros_args(context, executor, board):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_bad_parameters_are_a_one_line_error():
+    cmd, env = node_command('driver_node')
+    proc = subprocess.run(cmd + ['--ros-args', '-p', 'joint_min:=[0.0]'], env=env,
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2
+    lines = [line for line in proc.stderr.splitlines() if line.strip() and not line.startswith('[ros2run]')]
+    assert len(lines) == 1 and lines[0].startswith('driver_node: joint_min/joint_max need one value per joint')

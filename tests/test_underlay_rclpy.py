@@ -378,3 +378,38 @@ def test_project_config_file_matches_the_built_in_default():
     body = re.sub(r'<!--.*?-->|<\?xml.*?\?>|\s+xmlns="[^"]*"', '', text, flags=re.S)
     squash = lambda s: re.sub(r'\s+', '', s).replace('Id="any"', '')  # noqa: E731
     assert squash(body) == squash(dds.LOCALHOST_CONFIG)
+
+
+SPINNING_NODE = '''
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+try:
+    with rclpy.init():
+        node = Node('spinner')
+        node.create_subscription(String, 'x', lambda m: None, 10)
+        node.create_timer(0.001, lambda: None)
+        print('spinning', flush=True)
+        rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+print('clean exit', flush=True)
+'''
+
+
+@pytest.mark.parametrize('signum', ['SIGINT', 'SIGTERM'])
+def test_a_spinning_node_exits_cleanly_on_a_signal(signum):
+    import signal
+    process = subprocess.Popen([sys.executable, '-c', SPINNING_NODE], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        assert process.stdout.readline().strip() == 'spinning'
+        process.send_signal(getattr(signal, signum))
+        out, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, err
+    assert 'clean exit' in out
+    assert 'Traceback' not in err

@@ -5,6 +5,8 @@ sequence in OpenCV's printf form (frames/%04d.png). Frames are resized to width 
 and published as rgb8 at rate_hz with sensor-data QoS. A camera that vanishes is reopened
 every reopen_s; a file that ends is replayed when `loop` is true, else the node idles.
 """
+import sys
+
 import cv2
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -115,7 +117,11 @@ class CameraNode(Node):
 def main(args=None):
     try:
         with rclpy.init(args=args):
-            node = CameraNode()
+            try:
+                node = CameraNode()
+            except ValueError as e:          # bad parameters: one clear line, not a traceback
+                print(f'camera_node: {e}', file=sys.stderr)
+                return 2
             try:
                 rclpy.spin(node)
             finally:
@@ -125,4 +131,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

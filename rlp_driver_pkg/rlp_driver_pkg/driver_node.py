@@ -12,6 +12,7 @@ every (re)connect until a fresh /rlp/laser true arrives, and the driver switches
 itself when commands stop for watchdog_ms, as the board does.
 """
 import math
+import sys
 import time
 
 import rclpy
@@ -143,6 +144,8 @@ class DriverNode(Node):
             return
         for frame in frames:
             self._on_frame(frame, now)
+            if self.state == DOWN:         # a mismatch closed the link: the rest is moot
+                return
         if self.state == CONNECTING:
             self._connecting(now)
         elif self.state == UP:
@@ -183,15 +186,11 @@ class DriverNode(Node):
 
     def _on_frame(self, frame, now):
         self.last_rx = now
-        if frame.version != P.PROTOCOL_VERSION:
-            self.link.close()
-            self.hello = None
-            msg = (f'protocol version mismatch: the board on {self.port} speaks version {frame.version}, '
-                   f'this driver speaks {P.PROTOCOL_VERSION}; update one of them')
-            self.get_logger().error(msg)
-            self._retry_later('version mismatch', backoff_s=self.backoff_max_s)
-            return
         message = frame.message
+        board_version = message.protocol_version if isinstance(message, P.HelloReply) else frame.version
+        if board_version != P.PROTOCOL_VERSION:
+            self._version_mismatch(board_version)
+            return
         if isinstance(message, P.HelloReply) and self.state == CONNECTING:
             self._handshake_done(message)
         elif isinstance(message, P.Telemetry) and self.state == UP:
@@ -200,6 +199,13 @@ class DriverNode(Node):
         elif isinstance(message, P.ErrorReport):
             self.counts['board_errors'] += 1
             self.log.warning(f'board{message.code}', f'board rejected a frame: {message.describe()}')
+
+    def _version_mismatch(self, board_version):
+        self.link.close()
+        self.hello = None
+        self.get_logger().error(f'protocol version mismatch: the board on {self.port} speaks version '
+                                f'{board_version}, this driver speaks {P.PROTOCOL_VERSION}; update one of them')
+        self._retry_later('version mismatch', backoff_s=self.backoff_max_s)
 
     def _handshake_done(self, hello):
         if hello.joint_count != len(self.joint_names):
@@ -303,7 +309,11 @@ class DriverNode(Node):
 def main(args=None):
     try:
         with rclpy.init(args=args):
-            node = DriverNode()
+            try:
+                node = DriverNode()
+            except ValueError as e:          # bad parameters: one clear line, not a traceback
+                print(f'driver_node: {e}', file=sys.stderr)
+                return 2
             try:
                 rclpy.spin(node)
             finally:
@@ -313,4 +323,4 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

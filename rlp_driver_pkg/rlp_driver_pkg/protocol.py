@@ -4,7 +4,6 @@ PROTOCOL.md in this package is the specification; firmware/core/ is the board si
 Nothing here touches a serial port (serial_link.py does), so it is easy to test.
 """
 import dataclasses
-import math
 import struct
 
 PROTOCOL_VERSION = 1
@@ -389,7 +388,3 @@ class StreamDecoder:
             return None
         self.frames += 1
         return frame
-
-
-def finite(values):
-    return all(math.isfinite(v) for v in values)

@@ -72,8 +72,7 @@ class BoardLink:
             if timeout > 0 and not self._serial.in_waiting:
                 select.select([self._serial.fileno()], [], [], timeout)
             data = self._serial.read(4096)
-        except (serial.SerialException, OSError, TypeError) as e:
-            # TypeError: pyserial on a port closed under it. The board is gone either way.
+        except (serial.SerialException, OSError) as e:
             self.close()
             raise LinkError(f'{self.port}: link lost: {e}') from None
         return self.decoder.feed(data)

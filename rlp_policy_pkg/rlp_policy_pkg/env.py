@@ -9,6 +9,7 @@ tau_mode='policy', privileged state in info['state']. Unlike the vector env it d
 reset itself: after an episode ends, call reset() as with any gymnasium.Env.
 reset(options=...) may give 'pattern' (a name, superformula spec or PNG path), 'tau'
 (randomization level in [0, 1]) and 'seed' (the scene seed) for that episode.
+info is the vector env's, row 0; info['laser_pixel'] is None while no laser is seen.
 """
 import gymnasium as gym
 import numpy as np
@@ -37,7 +38,7 @@ class SPREnv(gym.Env):
         vec_options = {k: options[k] for k in ('pattern', 'tau', 'seed') if k in options}
         obs, info = self.vec.reset(seed=seed, options=vec_options)
         self._obs = obs[0]
-        return self._obs, _first(info)
+        return self._obs, _single(info)
 
     def step(self, action):
         if self._obs is None:
@@ -45,8 +46,8 @@ class SPREnv(gym.Env):
         obs, reward, terminated, truncated, info = self.vec.step(
             np.asarray(action, np.float32).reshape(1, 4))
         self._obs = obs[0]
-        step_info = _first({k: v for k, v in info.items()
-                            if k not in ('final_obs', 'final_state', '_final_obs', '_episode')})
+        step_info = _single({k: v for k, v in info.items()
+                             if k not in ('final_obs', 'final_state', '_final_obs', '_episode')})
         if not (terminated[0] or truncated[0]):
             del step_info['episode']
         return self._obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), step_info
@@ -59,6 +60,13 @@ class SPREnv(gym.Env):
 
     def close(self):
         self.vec.close()
+
+
+def _single(info):
+    info = _first(info)
+    if not np.isfinite(info['laser_pixel']).all():
+        info['laser_pixel'] = None          # not seen (the vector env's NaN)
+    return info
 
 
 def _first(info):

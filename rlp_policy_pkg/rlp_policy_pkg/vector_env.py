@@ -44,15 +44,14 @@ from gymnasium import spaces
 
 from rlp_perception_pkg.prr import BatchPRR
 from rlp_perception_pkg.reward import RewardParams, SPRReward
-from rlp_sim_pkg import kinematics as K
 from rlp_sim_pkg.batched_world import BatchedWorld
 from rlp_sim_pkg.patterns import LEARNED
 from rlp_sim_pkg.state import STATE_DIM
 
-ETA = 2.5e-3            # m of x^d per unit of action (DESIGN.md section 6)
-ACTION_CLIP = 4.0       # |dx|, |dy|, |dz| <= 4: at most 1 cm per axis per frame
-START_DISTANCE = 0.8    # m along the initial beam: x^d_0
-IMAGE_SIZE = 96
+# ETA and ACTION_CLIP are re-exported: the action's scale is part of the env's contract
+from .actions import ACTION_CLIP, ETA, IMAGE_SIZE  # noqa: F401
+from .actions import initial_target, integrate, joint_targets
+
 TAU_MODES = ('fixed', 'policy')
 
 
@@ -151,9 +150,8 @@ class SPRVectorEnv:
         run = ~self.tau_step & ~self.finished
 
         # Position action -> x^d -> IK joint targets (tau-step envs keep theirs).
-        self.xd[run] += ETA * np.clip(a[run, :3], -ACTION_CLIP, ACTION_CLIP)
-        targets = self.world.point_targets(self.xd)
-        out = self.world.step(targets, np.ones(n, bool))
+        self.xd[run] = integrate(self.xd[run], a[run])
+        out = self.world.step(joint_targets(self.xd), np.ones(n, bool))
         prr = self.prr.step(np.ascontiguousarray(out.frames.transpose(0, 2, 3, 1)))
         rew = self.reward_fn.step(prr.laser_px, prr.overlap_px)
 
@@ -223,8 +221,7 @@ class SPRVectorEnv:
         frames = np.ascontiguousarray(out.frames[ids].transpose(0, 2, 3, 1))
         images = self.prr.reset(frames, ids)
         self.reward_fn.reset(ids, tau=taus if sdc else None)
-        pan, tilt = out.joints[ids, 0], out.joints[ids, 1]
-        self.xd[ids] = K.forward(pan, tilt, np.full(len(ids), START_DISTANCE))
+        self.xd[ids] = initial_target(out.joints[ids])
         self.episode_tau[ids] = taus
         self.episode_pattern[ids] = [p if isinstance(p, str) else p.name for p, _ in draws]
         self.initial_pattern[ids] = self.prr.pattern[ids] > 0

@@ -12,6 +12,7 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+from cyclonedds.core import DDSException
 from cyclonedds.core import GuardCondition as DdsGuardCondition
 from cyclonedds.core import WaitSet
 
@@ -152,6 +153,16 @@ class Executor:
         return node in self._nodes and any(entity in c for c in _entities_of(node))
 
     def _collect_ready(self, deadline_ns):
+        try:
+            self._collect_ready_unguarded(deadline_ns)
+        except DDSException:
+            # A signal handler may shut the context down (deleting its DDS entities) between
+            # any two bytecodes of this method: that is a shutdown, not an error.
+            if not self._context.ok():
+                raise ExternalShutdownException() from None
+            raise
+
+    def _collect_ready_unguarded(self, deadline_ns):
         with self._tasks_lock:
             self._tasks = [t for t in self._tasks if not t.done()]
             tasks = [t for t in self._tasks if not t.executing()]
@@ -206,7 +217,12 @@ class Executor:
         if isinstance(entity, Task):
             entity()
             return
-        taken = entity._take()
+        try:
+            taken = entity._take()
+        except DDSException:
+            if not self._context.ok():
+                raise ExternalShutdownException() from None
+            raise
         if taken is None:
             return
         self._run_callback(entity, node, taken)
@@ -263,8 +279,10 @@ class MultiThreadedExecutor(Executor):
             return
         try:
             taken = entity._take()
-        except Exception:
+        except Exception as e:
             group.ending_execution(entity)
+            if isinstance(e, DDSException) and not self._context.ok():
+                raise ExternalShutdownException() from None
             raise
         if taken is None:
             group.ending_execution(entity)

@@ -1,0 +1,186 @@
+"""The actor-critic of DESIGN.md section 6 (paper Fig. 5).
+
+    Actor-CNN    I_reduce uint8 (3, 96, 96) -> 32 x 12 x 12 = 4608 features
+    Actor core   features -> LSTM (or FC / stacked LSTM, the Fig. 15 ablation) -> mean mu (4,)
+    policy       N(mu, diag(sigma^2)) over a = (dx, dy, dz, tau); log sigma is a learned,
+                 state-independent parameter; at test time a = mu
+    Critic core  [features, a, s] (4608 + 4 + 25 = 4637) -> LSTM -> Q(o, s, a)
+
+The critic reads the actor's features *detached*: the critic learns 20x faster (lr 1e-3 vs 5e-5)
+and would otherwise reshape the CNN at the critic's rate; detached, the two optimizers own
+disjoint parameters, so eq. 10's sum splits exactly into an actor and a critic step.
+
+Recurrent cores take `starts` (T, B) bool: where True, the state is zeroed before that frame,
+so one sequence may span several episodes and a rollout step (T = 1) and a training sequence
+(T = seq_len) compute the same numbers.
+"""
+import math
+
+import torch
+from torch import nn
+
+from .config import Config
+
+OBS_SHAPE = (3, 96, 96)
+FEATURES = 32 * 12 * 12
+STATE_DIM = 25
+ACTION_DIM = 4
+# Which action components a step's log-probability uses: positions (dx, dy, dz) on ordinary
+# frames, tau alone on the SDC tau step (DESIGN.md section 6).
+POSITION_MASK = (1.0, 1.0, 1.0, 0.0)
+TAU_MASK = (0.0, 0.0, 0.0, 1.0)
+LAYERS = {'fc': 0, 'lstm': 1, 'lstm2': 2, 'lstm3': 3}
+
+
+def layer_init(layer, gain=math.sqrt(2.0), bias=0.0):
+    nn.init.orthogonal_(layer.weight, gain)
+    if layer.bias is not None:
+        nn.init.constant_(layer.bias, bias)
+    return layer
+
+
+class ActorCNN(nn.Module):
+    """(B, 3, 96, 96) uint8 -> (B, 4608): 8x8/4 -> 16x24x24, 4x4/2 -> 32x12x12, ReLU."""
+
+    def __init__(self):
+        super().__init__()
+        self.net = nn.Sequential(
+            layer_init(nn.Conv2d(3, 16, 8, stride=4, padding=2)), nn.ReLU(),
+            layer_init(nn.Conv2d(16, 32, 4, stride=2, padding=1)), nn.ReLU(),
+            nn.Flatten())
+
+    def forward(self, obs):
+        return self.net(obs.float() / 255.0)
+
+
+class LSTMCore(nn.Module):
+    """`layers` stacked LSTM layers whose state is zeroed where `starts` is True.
+
+    The input projection runs on all T frames at once; only the recurrent part loops.
+    state = (h, c), each (layers, B, hidden).
+    """
+
+    def __init__(self, inputs, hidden, layers):
+        super().__init__()
+        self.hidden, self.layers = hidden, layers
+        self.ih = nn.ModuleList(layer_init(nn.Linear(inputs if i == 0 else hidden, 4 * hidden), 1.0)
+                                for i in range(layers))
+        self.hh = nn.ModuleList(layer_init(nn.Linear(hidden, 4 * hidden, bias=False), 1.0)
+                                for _ in range(layers))
+        for ih in self.ih:                       # forget gate bias 1 (gate order i, f, g, o)
+            nn.init.constant_(ih.bias[hidden:2 * hidden], 1.0)
+
+    def initial_state(self, n, device=None):
+        z = torch.zeros(self.layers, n, self.hidden, device=device)
+        return z, z.clone()
+
+    def forward(self, x, starts, state):
+        keep = (~starts).to(x.dtype).unsqueeze(-1)          # (T, B, 1)
+        h_out, c_out = [], []
+        for layer in range(self.layers):
+            gates_x = self.ih[layer](x)                    # (T, B, 4H)
+            h, c = state[0][layer], state[1][layer]
+            ys = []
+            # unbind, not gates_x[t]: indexing's backward would build a (T, B, 4H) zero tensor per step
+            for gx, k in zip(gates_x.unbind(0), keep.unbind(0)):
+                h, c = h * k, c * k
+                i, f, g, o = (gx + self.hh[layer](h)).chunk(4, -1)
+                c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+                h = torch.sigmoid(o) * torch.tanh(c)
+                ys.append(h)
+            x = torch.stack(ys)
+            h_out.append(h)
+            c_out.append(c)
+        return x, (torch.stack(h_out), torch.stack(c_out))
+
+
+class FCCore(nn.Module):
+    """The ablation's fully connected core: Linear + ReLU, no memory (a dummy state)."""
+
+    def __init__(self, inputs, hidden):
+        super().__init__()
+        self.fc = layer_init(nn.Linear(inputs, hidden))
+
+    def initial_state(self, n, device=None):
+        z = torch.zeros(1, n, 1, device=device)
+        return z, z.clone()
+
+    def forward(self, x, starts, state):
+        return torch.relu(self.fc(x)), state
+
+
+def make_core(network, inputs, hidden):
+    if network not in LAYERS:
+        raise ValueError(f'network must be one of {tuple(LAYERS)}, got {network!r}')
+    return FCCore(inputs, hidden) if network == 'fc' else LSTMCore(inputs, hidden, LAYERS[network])
+
+
+def masked_log_prob(mu, log_std, action, mask):
+    """Sum over the masked components of log N(action; mu, sigma)."""
+    z = (action - mu) * torch.exp(-log_std)
+    per_dim = -0.5 * z * z - log_std - 0.5 * math.log(2 * math.pi)
+    return (per_dim * mask).sum(-1)
+
+
+def masked_entropy(log_std, mask):
+    return ((0.5 + 0.5 * math.log(2 * math.pi) + log_std) * mask).sum(-1)
+
+
+class Agent(nn.Module):
+    """Actor (CNN + core + Gaussian head) and critic (core + Q head), per Config."""
+
+    def __init__(self, cfg: Config = None):
+        super().__init__()
+        cfg = cfg or Config()
+        self.network, self.critic_kind = cfg.network, cfg.critic
+        self.cnn = ActorCNN()
+        self.actor_core = make_core(cfg.network, FEATURES, cfg.hidden)
+        self.mu_head = layer_init(nn.Linear(cfg.hidden, ACTION_DIM), 0.01)
+        self.log_std = nn.Parameter(torch.full((ACTION_DIM,), float(cfg.init_log_std)))
+        critic_in = FEATURES + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
+        self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
+        self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
+
+    def actor_parameters(self):
+        return [*self.cnn.parameters(), *self.actor_core.parameters(),
+                *self.mu_head.parameters(), self.log_std]
+
+    def critic_parameters(self):
+        return [*self.critic_core.parameters(), *self.q_head.parameters()]
+
+    def initial_state(self, n, device=None):
+        """(actor (h, c), critic (h, c)) for n environments, all zeros."""
+        return (self.actor_core.initial_state(n, device), self.critic_core.initial_state(n, device))
+
+    # Both take time-major (T, B, ...) inputs.
+    def actor(self, obs, starts, state):
+        """-> features (T, B, 4608), mu (T, B, 4), new actor state."""
+        t, b = obs.shape[:2]
+        features = self.cnn(obs.reshape(t * b, *obs.shape[2:])).reshape(t, b, FEATURES)
+        y, state = self.actor_core(features, starts, state)
+        return features, self.mu_head(y), state
+
+    def critic(self, features, priv, action, starts, state):
+        """-> Q (T, B), new critic state. `features` are detached here."""
+        parts = [features.detach(), priv] + ([action] if self.critic_kind == 'q' else [])
+        y, state = self.critic_core(torch.cat(parts, -1), starts, state)
+        return self.q_head(y).squeeze(-1), state
+
+    @torch.no_grad()
+    def step(self, obs, priv, starts, state, mask, deterministic=False):
+        """One rollout step for B envs: (B, ...) inputs -> action, log-prob, Q, new state."""
+        a_state, c_state = state
+        features, mu, a_state = self.actor(obs[None], starts[None], a_state)
+        mu = mu[0]
+        action = mu if deterministic else mu + torch.exp(self.log_std) * torch.randn_like(mu)
+        logp = masked_log_prob(mu, self.log_std, action, mask)
+        q, c_state = self.critic(features, priv[None], action[None], starts[None], c_state)
+        return action, logp, q[0], (a_state, c_state)
+
+    def evaluate(self, obs, priv, action, starts, mask, state):
+        """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B)."""
+        features, mu, _ = self.actor(obs, starts, state[0])
+        logp = masked_log_prob(mu, self.log_std, action, mask)
+        entropy = masked_entropy(self.log_std, mask)
+        q, _ = self.critic(features, priv, action, starts, state[1])
+        return logp, entropy, q

@@ -1,0 +1,97 @@
+"""The one interface evaluation and policy_node drive a policy through.
+
+    policy = load_policy('servo')                # or 'rl', or a checkpoint path
+    policy.reset(n)                              # n envs start episodes
+    actions = policy.act(obs, info)              # obs (n, 3, 96, 96) uint8 -> (n, 4) float32
+
+`info` is the env's info dict (vector_env.py) or None (policy_node has only images); a
+policy may use info['episode_start'] and info['tau_step'] but never the privileged state.
+A policy with `uses_tau_step = True` expects each episode to begin with the blank tau-step
+observation of SDC (evaluation then runs the env in tau_mode='policy' with the tau forced).
+"""
+import os
+
+import numpy as np
+
+from .servo import Servo, ServoParams
+
+
+class Policy:
+    """Base class: a batch of n envs in, (n, 4) actions (dx, dy, dz, tau) out."""
+
+    name = 'policy'
+    uses_tau_step = False
+
+    def reset(self, n):
+        """Forget all episode memory; n envs start new episodes."""
+
+    def act(self, obs, info=None):
+        raise NotImplementedError
+
+
+class ServoPolicy(Policy):
+    """The training-free visual-servo baseline (servo.py)."""
+
+    name = 'servo'
+
+    def __init__(self, params=ServoParams()):
+        self.servo = Servo(params)
+
+    def reset(self, n):
+        self.servo.reset(n)
+
+    def act(self, obs, info=None):
+        return self.servo.act(obs, info)
+
+
+class ActorPolicy(Policy):
+    """A trained actor (checkpoint.load_actor) behind the Policy interface."""
+
+    def __init__(self, actor, name, deterministic=True):
+        self.actor = actor
+        self.name = name
+        self.deterministic = deterministic
+        self.uses_tau_step = bool(getattr(actor, 'uses_tau_step', False))
+
+    def reset(self, n):
+        self.actor.reset(n)
+
+    def act(self, obs, info=None):
+        actions = self.actor.act(obs, info, deterministic=self.deterministic)
+        if hasattr(actions, 'detach'):                      # a torch tensor
+            actions = actions.detach().cpu().numpy()
+        return np.asarray(actions, np.float32).reshape(len(obs), 4)
+
+
+def default_model_path():
+    """The model shipped in the package data, or None while there is none."""
+    try:
+        from . import checkpoint
+    except ImportError:
+        return None
+    path = getattr(checkpoint, 'default_model_path', lambda: None)()
+    return os.fspath(path) if path else None
+
+
+def load_policy(name_or_path, device='cpu', deterministic=True):
+    """'servo' -> ServoPolicy; 'rl' -> the shipped model; a path -> that checkpoint.
+
+    Raises ValueError with a one-line reason when the model is missing or cannot be loaded.
+    """
+    if name_or_path == 'servo':
+        return ServoPolicy()
+    path = default_model_path() if name_or_path == 'rl' else os.fspath(name_or_path)
+    if path is None:
+        raise ValueError("policy 'rl': no shipped model yet; give a checkpoint path")
+    if not os.path.isfile(path):
+        raise ValueError(f'model not found: {path}')
+    try:
+        from .checkpoint import load_actor           # imported late: it needs torch
+    except ImportError as e:
+        raise ValueError(f'cannot load {path}: {e}') from None
+    try:
+        actor = load_actor(path, device)
+    except Exception as e:          # any loader failure becomes the one-line start-up error
+        raise ValueError(f'cannot load model {path}: {e}') from None
+    name = os.path.splitext(os.path.basename(path))[0]
+    return ActorPolicy(actor, name, deterministic)

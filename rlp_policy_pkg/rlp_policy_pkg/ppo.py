@@ -1,0 +1,115 @@
+"""PPO with a Q critic, paper eqs. 7-10, and GAE.
+
+    phi_t   = pi_w(a_t | o_t) / pi_w_old(a_t | o_t)                                   (7)
+    L^CLIP  = E[min(phi_t A_t, clip(phi_t, 1 - eps, 1 + eps) A_t)]                    (8)
+    L^QF    = (r_t + gamma Q_old(s_t+1, a_t+1) - Q(s_t, a_t))^2                          (9)
+    maximize  L^CLIP - c1 L^QF + c2 S                                                  (10)
+
+A_t is GAE over delta_t = r_t + gamma Q(s_t+1, a_t+1) - Q(s_t, a_t), the Q values recorded in
+the rollout. Log-probabilities use only the components a step acts with (rollout masks): tau
+alone on SDC tau steps, the position deltas elsewhere.
+"""
+import torch
+
+from .rollout import to_sequences
+
+
+def gae(rewards, q, boot_q, dones, gamma, lam):
+    """(T, E) tensors -> advantages (T, E).
+
+    boot_q[t] is the Q of the step after t (0 after a terminal step); dones[t] cuts the
+    accumulation at episode ends, whatever the reason.
+    """
+    adv = torch.zeros_like(rewards)
+    last = torch.zeros_like(rewards[0])
+    for t in reversed(range(rewards.shape[0])):
+        delta = rewards[t] + gamma * boot_q[t] - q[t]
+        last = delta + gamma * lam * (~dones[t]).to(rewards.dtype) * last
+        adv[t] = last
+    return adv
+
+
+def q_targets(cfg, buf, adv):
+    """Regression targets of the critic: eq. 9's one-step target or the GAE (lambda) return."""
+    if cfg.q_target == 'td0':
+        return buf['rewards'] + cfg.gamma * buf['boot_q']
+    return adv + buf['q']
+
+
+def clipped_surrogate(ratio, adv, clip_eps):
+    """-L^CLIP (a loss to minimize), eq. 8, averaged over all entries."""
+    return -torch.min(ratio * adv, torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps) * adv).mean()
+
+
+def explained_variance(pred, target):
+    var = target.var()
+    return float('nan') if var == 0 else float(1 - (target - pred).var() / var)
+
+
+def prepare(cfg, buf):
+    """Adds advantages and Q targets to a (T, E) rollout and cuts it into sequences."""
+    buf = dict(buf)
+    buf['adv'] = gae(buf['rewards'], buf['q'], buf['boot_q'], buf['dones'], cfg.gamma, cfg.gae_lambda)
+    buf['targets'] = q_targets(cfg, buf, buf['adv'])
+    return to_sequences(buf, cfg.seq_len)
+
+
+def cat_sequences(parts):
+    """Joins several workers' sequence batches along the sequence axis."""
+    out = {}
+    for key in parts[0]:
+        if key == 'state0':
+            out[key] = tuple(torch.cat([p[key][k] for p in parts], 1) for k in range(4))
+        else:
+            out[key] = torch.cat([p[key] for p in parts], 1)
+    return out
+
+
+def update(agent, opt_actor, opt_critic, seqs, cfg):
+    """cfg.epochs passes over minibatches of whole sequences -> metrics dict."""
+    n_seq = seqs['obs'].shape[1]
+    per_mb = cfg.minibatch_frames // cfg.seq_len
+    sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0}
+    n_mb = 0
+    for _ in range(cfg.epochs):
+        perm = torch.randperm(n_seq, device=seqs['obs'].device)
+        for start in range(0, n_seq, per_mb):
+            idx = perm[start:start + per_mb]
+            mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
+            (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
+            logp, entropy, q = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'],
+                                              mb['masks'], ((ah, ac), (ch, cc)))
+            logratio = logp - mb['logp']
+            ratio = logratio.exp()
+            adv = mb['adv']
+            if cfg.norm_adv:
+                adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+            policy_loss = clipped_surrogate(ratio, adv, cfg.clip_eps)
+            q_loss = ((q - mb['targets']) ** 2).mean()
+            entropy = entropy.mean()
+            loss = policy_loss + cfg.c1 * q_loss - cfg.c2 * entropy
+
+            opt_actor.zero_grad(set_to_none=True)
+            opt_critic.zero_grad(set_to_none=True)
+            loss.backward()
+            if cfg.max_grad_norm > 0:
+                torch.nn.utils.clip_grad_norm_(agent.actor_parameters(), cfg.max_grad_norm)
+                torch.nn.utils.clip_grad_norm_(agent.critic_parameters(), cfg.max_grad_norm)
+            opt_actor.step()
+            opt_critic.step()
+
+            with torch.no_grad():
+                sums['policy_loss'] += policy_loss.item()
+                sums['q_loss'] += q_loss.item()
+                sums['entropy'] += entropy.item()
+                sums['approx_kl'] += ((ratio - 1) - logratio).mean().item()
+                sums['clip_frac'] += ((ratio - 1).abs() > cfg.clip_eps).float().mean().item()
+            n_mb += 1
+    metrics = {k: v / max(n_mb, 1) for k, v in sums.items()}
+    metrics['explained_variance'] = explained_variance(seqs['q'].flatten(), seqs['targets'].flatten())
+    return metrics
+
+
+def make_optimizers(agent, cfg):
+    return (torch.optim.Adam(agent.actor_parameters(), lr=cfg.actor_lr, eps=cfg.adam_eps),
+            torch.optim.Adam(agent.critic_parameters(), lr=cfg.critic_lr, eps=cfg.adam_eps))

@@ -1,0 +1,182 @@
+"""Collecting one worker's share of a PPO rollout from a vector env.
+
+The env contract (rlp_policy_pkg.vector_env.SPRVectorEnv): same-step autoreset, so the
+observation returned with done=True is already the next episode's first frame (the finished
+one's is info['final_obs']); info['state'] is the critic's 25-d privileged state and
+info['tau_step'] marks SDC tau-step observations.
+
+A rollout is time-major: every tensor is (T, E, ...) for T steps of E envs. It records what the
+update needs to recompute the same numbers (obs, privileged state, actions, episode starts,
+log-prob masks and the recurrent state at the start of every seq_len chunk) and what GAE needs
+(rewards, Q, and `boot_q`: the Q of the step after each one, 0 after a terminal step and
+Q(final obs) after a time-limit end).
+"""
+import time
+
+import numpy as np
+import torch
+
+from .networks import POSITION_MASK, TAU_MASK
+
+
+def _per_env_final(info, key, n):
+    """info[key] as a list of n entries (None where absent), whatever the vector env packs."""
+    value = info.get(key)
+    if value is None:
+        return [None] * n
+    mask = info.get('_' + key)
+    out = []
+    for i in range(n):
+        if mask is not None and not mask[i]:
+            out.append(None)
+        else:
+            out.append(value[i])
+    return out
+
+
+def _final_state(info, n):
+    if 'final_state' in info:
+        return _per_env_final(info, 'final_state', n)
+    final_info = info.get('final_info')
+    if isinstance(final_info, dict) and 'state' in final_info:
+        return list(final_info['state'])
+    return [None] * n
+
+
+class RolloutCollector:
+    """Keeps the env's current observation and the recurrent state between rollouts."""
+
+    def __init__(self, env, agent, cfg, device='cpu'):
+        self.env, self.agent, self.cfg, self.device = env, agent, cfg, torch.device(device)
+        self.n = env.num_envs
+        self.position_mask = torch.tensor(POSITION_MASK, device=self.device)
+        self.tau_mask = torch.tensor(TAU_MASK, device=self.device)
+        self.obs = self.info = self.starts = self.rstate = None
+        self.env_time = self.infer_time = 0.0
+
+    def restart(self, seed):
+        """New episodes everywhere (env.reset(seed)), recurrent state zeroed."""
+        obs, info = self.env.reset(seed=int(seed))
+        self._set_current(obs, info)
+        self.starts = torch.ones(self.n, dtype=torch.bool, device=self.device)
+        self.rstate = self.agent.initial_state(self.n, self.device)
+
+    def _set_current(self, obs, info):
+        self.obs = torch.as_tensor(np.asarray(obs), device=self.device)
+        self.info = info
+        self.priv = torch.as_tensor(np.asarray(info['state'], np.float32), device=self.device)
+        tau_step = torch.as_tensor(np.asarray(info.get('tau_step', np.zeros(self.n, bool))),
+                                   device=self.device)
+        self.mask = torch.where(tau_step[:, None], self.tau_mask, self.position_mask)
+
+    def collect(self, steps, should_stop=None, check_every=16):
+        """`steps` env steps -> (rollout dict, episode stats dict), or None if `should_stop()`."""
+        cfg, agent, dev, n, L = self.cfg, self.agent, self.device, self.n, self.cfg.seq_len
+        buf = {
+            'obs': torch.zeros((steps, n) + tuple(self.obs.shape[1:]), dtype=torch.uint8, device=dev),
+            'priv': torch.zeros((steps, n, self.priv.shape[1]), device=dev),
+            'actions': torch.zeros((steps, n, 4), device=dev),
+            'masks': torch.zeros((steps, n, 4), device=dev),
+            'starts': torch.zeros((steps, n), dtype=torch.bool, device=dev),
+            'logp': torch.zeros((steps, n), device=dev),
+            'q': torch.zeros((steps, n), device=dev),
+            'rewards': torch.zeros((steps, n), device=dev),
+            'dones': torch.zeros((steps, n), dtype=torch.bool, device=dev),
+            'boot_q': torch.zeros((steps, n), device=dev),
+        }
+        chunk_state = [[] for _ in range(4)]    # actor h, c, critic h, c at each chunk start
+        stats = {'r': [], 'l': [], 'remaining_prr': [], 'remaining_gt': [], 'tau': [],
+                 'tau_chosen': []}
+        for t in range(steps):
+            if should_stop is not None and t % check_every == 0 and should_stop():
+                return None
+            if t % L == 0:
+                for k, s in enumerate((*self.rstate[0], *self.rstate[1])):
+                    chunk_state[k].append(s.clone())
+            t0 = time.perf_counter()
+            action, logp, q, self.rstate = agent.step(self.obs, self.priv, self.starts,
+                                                      self.rstate, self.mask)
+            if t > 0:
+                prev_done = buf['dones'][t - 1]
+                buf['boot_q'][t - 1] = torch.where(prev_done, buf['boot_q'][t - 1], q)
+            for name, value in (('obs', self.obs), ('priv', self.priv), ('actions', action),
+                                ('masks', self.mask), ('starts', self.starts), ('logp', logp),
+                                ('q', q)):
+                buf[name][t] = value
+            tau_steps = self.mask[:, 3] > 0
+            if tau_steps.any():
+                stats['tau_chosen'] += torch.sigmoid(action[tau_steps, 3]).tolist()
+            action_np = action.cpu().numpy().astype(np.float32)
+            t1 = time.perf_counter()
+            obs, reward, terminated, truncated, info = self.env.step(action_np)
+            t2 = time.perf_counter()
+            terminated, truncated = np.asarray(terminated, bool), np.asarray(truncated, bool)
+            done = terminated | truncated
+            buf['rewards'][t] = torch.as_tensor(np.asarray(reward, np.float32), device=dev)
+            buf['dones'][t] = torch.as_tensor(done, device=dev)
+            if cfg.bootstrap_truncated and (truncated & ~terminated).any():
+                buf['boot_q'][t] = self._final_q(truncated & ~terminated, action, info)
+            self._record_episodes(info, stats)
+            self._set_current(obs, info)
+            self.starts = torch.as_tensor(done, device=dev)
+            self.infer_time += t1 - t0 + time.perf_counter() - t2
+            self.env_time += t2 - t1
+        # Bootstrap the last step from the next frame (its action sampled, state not advanced).
+        t0 = time.perf_counter()
+        _, _, q, _ = agent.step(self.obs, self.priv, self.starts, self.rstate, self.mask)
+        buf['boot_q'][-1] = torch.where(buf['dones'][-1], buf['boot_q'][-1], q)
+        self.infer_time += time.perf_counter() - t0
+        buf['state0'] = tuple(torch.stack(s) for s in chunk_state)   # (C, layers, E, H)
+        return buf, stats
+
+    def _final_q(self, which, action, info):
+        """Q(final obs, a ~ pi) for envs in `which`, continuing their pre-reset state."""
+        idx = np.flatnonzero(which)
+        obs_list = _per_env_final(info, 'final_obs', self.n)
+        state_list = _final_state(info, self.n)
+        out = torch.zeros(self.n, device=self.device)
+        ok = [i for i in idx if obs_list[i] is not None and state_list[i] is not None]
+        if not ok:
+            return out
+        obs = torch.as_tensor(np.stack([obs_list[i] for i in ok]), device=self.device)
+        priv = torch.as_tensor(np.stack([state_list[i] for i in ok]).astype(np.float32),
+                               device=self.device)
+        sel = torch.as_tensor(ok, device=self.device)
+        (ah, ac), (ch, cc) = self.rstate
+        state = ((ah[:, sel], ac[:, sel]), (ch[:, sel], cc[:, sel]))
+        starts = torch.zeros(len(ok), dtype=torch.bool, device=self.device)
+        mask = self.position_mask.expand(len(ok), 4)
+        _, _, q, _ = self.agent.step(obs, priv, starts, state, mask)
+        out[sel] = q
+        return out
+
+    @staticmethod
+    def _record_episodes(info, stats):
+        ep = info.get('episode')
+        if not ep:
+            return
+        mask = info.get('_episode', ep.get('_episode') if isinstance(ep, dict) else None)
+        if mask is None:
+            return
+        for i in np.flatnonzero(np.asarray(mask)):
+            for key in ('r', 'l', 'remaining_prr', 'remaining_gt', 'tau'):
+                if key in ep:
+                    stats[key].append(float(np.asarray(ep[key])[i]))
+
+
+def to_sequences(buf, seq_len):
+    """(T, E, ...) rollout -> (seq_len, S, ...) training sequences, S = T / seq_len * E.
+
+    Sequence j = chunk c of env e with j = c * E + e; its initial state is state0[c][:, e].
+    """
+    out = {}
+    for key, v in buf.items():
+        if key == 'state0':
+            # (C, layers, E, H) -> (layers, C * E, H)
+            out[key] = tuple(s.permute(1, 0, 2, 3).reshape(s.shape[1], -1, s.shape[3]) for s in v)
+            continue
+        t, e = v.shape[:2]
+        c = t // seq_len
+        v = v.reshape(c, seq_len, e, *v.shape[2:]).transpose(0, 1)     # (L, C, E, ...)
+        out[key] = v.reshape(seq_len, c * e, *v.shape[3:])
+    return out

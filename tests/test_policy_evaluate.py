@@ -1,0 +1,141 @@
+"""The evaluation CLI: fixed seeds, paper-style tables, the summary JSON, path figures,
+training plots, merging runs, and clear errors."""
+import csv
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+for pkg in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg'):
+    sys.path.insert(0, str(ROOT / pkg))
+
+from rlp_policy_pkg import evaluate as E  # noqa: E402
+from rlp_policy_pkg.policies import ServoPolicy, load_policy  # noqa: E402
+
+SUMMARY_KEYS = ('learned_mean_remaining_gt', 'learned_mean_remaining_prr',
+                'unlearned_mean_remaining_gt', 'learned_mean_hausdorff')
+
+
+class TauStepServo(ServoPolicy):
+    """The servo, declared as a policy that expects SDC's tau step (as an SDC actor does)."""
+    uses_tau_step = True
+
+
+def write_training_log(path):
+    with open(path, 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['frames', 'episode_reward', 'remaining', 'tau', 'loss'])
+        for k in range(40):
+            w.writerow([4096 * (k + 1), 10 + k, 1 - k / 50, min(1.0, k / 30), 0.1])
+
+
+@pytest.fixture(scope='module')
+def evaluated(tmp_path_factory):
+    out = tmp_path_factory.mktemp('eval')
+    log = out / 'train.csv'
+    write_training_log(log)
+    rc = E.main(['--policy', 'servo', '--patterns', 'circle,line', '--episodes', '2',
+                 '--tau', '0', '1', '--num-envs', '3', '--out', str(out), '--no-progress',
+                 '--training-log', str(log)])
+    return rc, out
+
+
+def test_cli_writes_tables_summary_and_figures(evaluated):
+    rc, out = evaluated
+    assert rc == 0
+    summary = json.loads((out / 'eval_summary.json').read_text())
+    for tau in ('0.0', '1.0'):
+        entry = summary['servo'][tau]
+        for key in SUMMARY_KEYS:
+            assert entry[key] is not None and entry[key] >= 0
+        assert set(entry['per_pattern']) == {'circle', 'line'}
+        assert entry['per_pattern']['circle']['episodes'] == 2
+        assert entry['learned_mean_remaining_gt'] < 0.3      # the servo traces the circle
+    with open(out / 'eval_episodes.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 * 2 * 2
+    md = (out / 'eval_tables.md').read_text()
+    assert '(a) circle' in md and '(a) line' in md and 'cf. paper Table 8' in md
+    with open(out / 'remaining_gt_learned_tau0.0.csv') as f:
+        table = list(csv.reader(f))
+    assert table[0] == ['policy', '(a) circle', 'mean'] and table[1][0] == 'servo'
+    for name in ('paths_servo_tau0.0_learned.png', 'paths_servo_tau1.0_unlearned.png',
+                 'learning_curve.png', 'tau.png'):
+        assert (out / 'figures' / name).read_bytes()[:4] == b'\x89PNG'
+
+
+def test_episodes_are_seeded_per_pattern_and_episode_and_repeat_exactly():
+    jobs = [(p, ep, E.episode_seed(p, ep)) for p in ('circle', 'eye') for ep in range(2)]
+    assert len({j[2] for j in jobs}) == 4
+    assert E.episode_seed('circle', 1) == jobs[1][2]          # independent of the job list
+    first = E.run_episodes(ServoPolicy(), jobs, 1.0, num_envs=3)
+    again = E.run_episodes(ServoPolicy(), jobs[::-1], 1.0, num_envs=4)
+    key = lambda e: (e.pattern, e.episode)                    # noqa: E731
+    for a, b in zip(sorted(first, key=key), sorted(again, key=key)):
+        assert (a.remaining_gt, a.remaining_prr, a.hausdorff) == \
+            (b.remaining_gt, b.remaining_prr, b.hausdorff)
+
+
+def test_sdc_policies_get_the_tau_step_with_the_tau_forced():
+    jobs = [('lemniscate', 0, E.episode_seed('lemniscate', 0))]
+    plain = E.run_episodes(ServoPolicy(), jobs, 1.0)[0]
+    sdc = E.run_episodes(TauStepServo(), jobs, 1.0)[0]
+    assert sdc.tau == 1.0
+    # same scene, and the servo ignores the blank step: the same episode
+    assert (sdc.remaining_gt, sdc.length) == (plain.remaining_gt, plain.length)
+
+
+def test_runs_merge_so_policies_sit_side_by_side(evaluated, tmp_path):
+    _, first = evaluated
+    out = tmp_path / 'merged'
+    out.mkdir()
+    (out / 'eval_summary.json').write_text((first / 'eval_summary.json').read_text())
+    rc = E.main(['--policy', 'servo', '--name', 'servo_again', '--patterns', 'circle',
+                 '--episodes', '1', '--tau', '0', '--out', str(out), '--no-progress'])
+    assert rc == 0
+    summary = json.loads((out / 'eval_summary.json').read_text())
+    assert set(summary) == {'servo', 'servo_again'}
+    assert set(summary['servo']) == {'0.0', '1.0'}
+    with open(out / 'remaining_gt_learned_tau0.0.csv') as f:
+        assert [r[0] for r in csv.reader(f)][1:] == ['servo', 'servo_again']
+
+
+def test_paper_table_layout_with_an_empty_path():
+    stats = {('a', 0.0, 'circle'): {'hausdorff': 4.0}, ('a', 0.0, 'lemniscate'): {'hausdorff': math.inf},
+             ('b', 0.0, 'circle'): {'hausdorff': 2.0}, ('b', 0.0, 'lemniscate'): {'hausdorff': 6.0}}
+    header, rows, _ = E.paper_table(stats, 0.0, 'hausdorff', True)
+    assert header == ['policy', '(a) circle', '(c) lemniscate', 'mean']
+    assert rows[0][0] == 'a' and rows[0][2] == math.inf and rows[0][3] == 4.0
+    assert rows[1] == ['b', 2.0, 6.0, 4.0]
+    assert E._fmt(math.inf, 'hausdorff') == 'inf'
+
+
+def test_pattern_groups_and_bad_input():
+    assert len(E.parse_patterns('learned')) == 15
+    assert len(E.parse_patterns('unlearned')) == 5
+    assert len(E.parse_patterns('all')) == 20
+    assert E.parse_patterns('circle, spark') == ['circle', 'spark']
+    with pytest.raises(ValueError):
+        E.parse_patterns('circle,nonsense')
+    assert E.main(['--policy', 'servo', '--patterns', 'nonsense', '--no-progress']) == 2
+    assert E.main(['--policy', 'servo', '--tau', '2', '--no-progress']) == 2
+    assert E.main(['--policy', '/no/such/model.pt', '--no-progress']) == 2
+    assert E.main([]) == 2
+
+
+def test_load_policy_errors_are_one_line(tmp_path):
+    with pytest.raises(ValueError, match='not found') as missing:
+        load_policy(str(tmp_path / 'missing.pt'))
+    assert '\n' not in str(missing.value)
+    bad = tmp_path / 'bad.pt'
+    bad.write_bytes(b'not a checkpoint')
+    with pytest.raises(ValueError) as corrupt:
+        load_policy(str(bad))
+    assert '\n' not in str(corrupt.value)
+    assert isinstance(load_policy('servo'), ServoPolicy)
+    actions = load_policy('servo').act(np.zeros((2, 3, 96, 96), np.uint8))
+    assert actions.shape == (2, 4) and not actions.any()

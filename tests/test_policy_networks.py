@@ -1,0 +1,114 @@
+"""The actor-critic of DESIGN.md section 6: shapes, variants, episode resets, detached features."""
+import pytest
+import torch
+
+from rlp_policy_pkg.checkpoint import Policy
+from rlp_policy_pkg.config import Config
+from rlp_policy_pkg.networks import FEATURES, Agent, masked_log_prob
+
+T, B = 5, 3
+
+
+def batch(t=T, b=B, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    obs = torch.randint(0, 256, (t, b, 3, 96, 96), dtype=torch.uint8, generator=g)
+    priv = torch.randn(t, b, 25, generator=g)
+    action = torch.randn(t, b, 4, generator=g)
+    return obs, priv, action
+
+
+@pytest.mark.parametrize('network', ['fc', 'lstm', 'lstm2', 'lstm3'])
+def test_shapes_of_every_variant(network):
+    torch.manual_seed(0)
+    agent = Agent(Config(network=network, hidden=16))
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    state = agent.initial_state(B)
+    features, mu, a_state = agent.actor(obs, starts, state[0])
+    assert features.shape == (T, B, FEATURES) == (T, B, 4608)
+    assert mu.shape == (T, B, 4)
+    q, c_state = agent.critic(features, priv, action, starts, state[1])
+    assert q.shape == (T, B)
+    layers = {'fc': 1, 'lstm': 1, 'lstm2': 2, 'lstm3': 3}[network]
+    assert a_state[0].shape[:2] == (layers, B) and c_state[0].shape[:2] == (layers, B)
+    mask = torch.ones(T, B, 4)
+    logp, entropy, q2 = agent.evaluate(obs, priv, action, starts, mask, state)
+    assert logp.shape == entropy.shape == q2.shape == (T, B)
+    a, lp, q1, _ = agent.step(obs[0], priv[0], starts[0], state, mask[0])
+    assert a.shape == (B, 4) and lp.shape == (B,) and q1.shape == (B,)
+
+
+def test_critic_input_is_4637_wide_and_reads_the_action():
+    agent = Agent(Config(hidden=8))
+    assert agent.critic_core.ih[0].in_features == 4608 + 4 + 25
+    assert Agent(Config(hidden=8, critic='v')).critic_core.ih[0].in_features == 4608 + 25
+
+
+def test_lstm_state_is_reset_where_an_episode_starts():
+    torch.manual_seed(0)
+    agent = Agent(Config(network='lstm2', hidden=16))
+    obs, priv, action = batch(t=6)
+    starts = torch.zeros(6, B, dtype=torch.bool)
+    starts[3, 1] = True                                # env 1 begins a new episode at t = 3
+    state = agent.initial_state(B)
+    with torch.no_grad():
+        _, mu, _ = agent.actor(obs, starts, state[0])
+        fresh = agent.initial_state(B)[0]
+        _, mu_tail, _ = agent.actor(obs[3:], torch.zeros(3, B, dtype=torch.bool), fresh)
+    torch.testing.assert_close(mu[3:, 1], mu_tail[:, 1], rtol=0, atol=1e-6)
+    assert not torch.allclose(mu[3:, 0], mu_tail[:, 0], atol=1e-6)   # env 0 remembers
+
+
+def test_fc_has_no_memory():
+    torch.manual_seed(0)
+    agent = Agent(Config(network='fc', hidden=16))
+    obs, _, _ = batch(t=4)
+    with torch.no_grad():
+        _, mu, _ = agent.actor(obs, torch.zeros(4, B, dtype=torch.bool), agent.initial_state(B)[0])
+        _, mu_last, _ = agent.actor(obs[3:], torch.zeros(1, B, dtype=torch.bool), agent.initial_state(B)[0])
+    torch.testing.assert_close(mu[3], mu_last[0])
+
+
+def test_critic_gradient_does_not_reach_the_actor():
+    agent = Agent(Config(hidden=8))
+    obs, priv, action = batch(t=2)
+    starts = torch.zeros(2, B, dtype=torch.bool)
+    logp, _, q = agent.evaluate(obs, priv, action, starts, torch.ones(2, B, 4), agent.initial_state(B))
+    q.sum().backward()
+    assert all(p.grad is None for p in agent.actor_parameters())
+    assert all(p.grad is not None for p in agent.critic_parameters())
+    ids = {id(p) for p in agent.actor_parameters()} | {id(p) for p in agent.critic_parameters()}
+    assert ids == {id(p) for p in agent.parameters()}
+    assert not {id(p) for p in agent.actor_parameters()} & {id(p) for p in agent.critic_parameters()}
+
+
+def test_masked_log_prob_uses_only_the_masked_components():
+    mu = torch.zeros(2, 4)
+    log_std = torch.zeros(4)
+    action = torch.tensor([[1.0, 2.0, 3.0, 9.0], [1.0, 2.0, 3.0, 0.5]], requires_grad=True)
+    mask = torch.tensor([[1.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    lp = masked_log_prob(mu, log_std, action, mask)
+    half_log_2pi = 0.5 * torch.log(torch.tensor(2 * torch.pi))
+    torch.testing.assert_close(lp[0], -(1 + 4 + 9) / 2 - 3 * half_log_2pi)
+    torch.testing.assert_close(lp[1], -0.125 - half_log_2pi)
+    lp.sum().backward()
+    assert action.grad[0, 3] == 0 and (action.grad[1, :3] == 0).all()
+
+
+def test_policy_acts_with_the_mean_and_keeps_its_memory():
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16))
+    policy = Policy(agent)
+    obs, _, _ = batch(t=1, b=2)
+    policy.reset(2)
+    a1 = policy.act(obs[0].numpy(), {})
+    a2 = policy.act(obs[0].numpy(), {})
+    assert a1.shape == (2, 4) and a1.dtype.name == 'float32'
+    assert not (a1 == a2).all()                       # the LSTM state moved on
+    policy.reset(2)
+    assert (policy.act(obs[0].numpy(), {}) == a1).all()
+    with torch.no_grad():
+        _, mu, _ = agent.actor(obs, torch.ones(1, 2, dtype=torch.bool), agent.initial_state(2)[0])
+    torch.testing.assert_close(torch.from_numpy(a1), mu[0])
+    a3 = policy.act(obs[0].numpy(), {}, starts=[True, False])   # env 0 starts over
+    assert (a3[0] == a1[0]).all() and not (a3[1] == a1[1]).all()

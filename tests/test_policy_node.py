@@ -1,0 +1,205 @@
+"""policy_node in-process with rclpy: a closed loop through a simulated plant, the laser
+only during an episode, episode starts, x^d_0 and IK, bad images, and start-up errors.
+
+The plant stands in for sim_node + perception_node: it owns a BatchedWorld and a PRR, sends
+/joint_states and /prr/image for a frame, and steps the world once the node's command for
+that frame (joint command and laser) has arrived, so the loop runs frame by frame.
+"""
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Bool, Header, UInt32
+from std_srvs.srv import Trigger
+
+from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PKGS = [str(ROOT / p) for p in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg')]
+sys.path[:0] = PKGS
+
+from rlp_perception_pkg import image_msgs  # noqa: E402
+from rlp_perception_pkg.prr import BatchPRR  # noqa: E402
+from rlp_policy_pkg.actions import initial_target, joint_targets  # noqa: E402
+from rlp_policy_pkg.policy_node import EPISODE_QOS, PolicyNode  # noqa: E402
+from rlp_sim_pkg.batched_world import BatchedWorld  # noqa: E402
+
+
+class Plant:
+    """World + PRR behind topics, and a recorder of everything policy_node publishes."""
+
+    def __init__(self, executor, pattern='circle', tau=0.0, seed=0):
+        self.executor = executor
+        self.node = Node('policy_test_plant', context=executor.context)
+        executor.add_node(self.node)
+        self.world = BatchedWorld(1)
+        self.prr = BatchPRR(1)
+        self.out = self.world.reset([seed], tau, pattern)
+        self.image = self.prr.reset(self.frame())[0]
+        self.stamp = 0
+        self.commands, self.lasers, self.targets = [], [], []
+        sub = self.node.create_subscription
+        sub(JointState, '/rlp/joint_command', self.commands.append, 50)
+        sub(Bool, '/rlp/laser', lambda m: self.lasers.append(m.data), 50)
+        sub(PointStamped, '/policy/target', self.targets.append, 50)
+        self.image_pub = self.node.create_publisher(Image, '/prr/image', 10)
+        self.joint_pub = self.node.create_publisher(JointState, '/joint_states', 10)
+        self.episode_pub = self.node.create_publisher(UInt32, '/rlp/episode', EPISODE_QOS)
+        self.start_client = self.node.create_client(Trigger, '/policy/start')
+
+    def frame(self):
+        return np.ascontiguousarray(self.out.frames.transpose(0, 2, 3, 1))
+
+    def connect(self):
+        spin_until(self.executor, lambda: self.node.count_subscribers('/prr/image') >= 1
+                   and self.node.count_publishers('/rlp/joint_command') >= 1
+                   and self.start_client.service_is_ready())
+
+    def start(self):
+        future = self.start_client.call_async(Trigger.Request())
+        spin_until(self.executor, future.done)
+        assert future.result().success
+
+    def send(self, msg=None):
+        """Publish the current joints and image (or `msg`) with the next stamp."""
+        self.stamp += 1
+        stamp = Time(sec=self.stamp)
+        joints = JointState(name=['pan_joint', 'tilt_joint'],
+                            position=[float(v) for v in self.out.joints[0]])
+        joints.header.stamp = stamp
+        self.joint_pub.publish(joints)
+        msg = msg or image_msgs.encode(self.image, Header())
+        msg.header.stamp = stamp
+        self.image_pub.publish(msg)
+        return self.stamp
+
+    def wait_command(self, count):
+        """Spin until `count` commands, each with its laser and target, have arrived."""
+        spin_until(self.executor, lambda: len(self.commands) >= count
+                   and self.lasers.count(True) >= count and len(self.targets) >= count)
+        return self.commands[count - 1]
+
+    def step(self):
+        """Move the world by the latest command and laser; PRR makes the next image."""
+        targets = np.array([self.commands[-1].position])
+        self.out = self.world.step(targets, np.array([self.lasers[-1]]))
+        self.image = self.prr.step(self.frame()).image[0]
+
+
+def policy_node(context, executor, **params):
+    overrides = [Parameter(k, value=v) for k, v in {'policy': 'servo', **params}.items()]
+    node = PolicyNode(context=context, parameter_overrides=overrides)
+    executor.add_node(node)
+    return node
+
+
+def test_servo_node_traces_the_circle_in_closed_loop(context, executor):
+    plant = Plant(executor)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.episode_pub.publish(UInt32(data=1))          # the graph-wide episode signal
+    spin_until(executor, lambda: node.active)
+    for frame in range(1, 257):
+        plant.send()
+        plant.wait_command(frame)
+        plant.step()
+    assert plant.out.remaining[0] < 0.3                 # the circle is traced
+    spin_until(executor, lambda: plant.lasers[-1] is False)   # episode over: laser off
+    assert not node.active and node.episodes == 1
+    assert all(list(c.name) == ['pan_joint', 'tilt_joint'] for c in plant.commands)
+
+
+def test_first_target_is_on_the_initial_beam_and_commands_follow_ik(context, executor):
+    plant = Plant(executor, tau=1.0, seed=3)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.start()
+    stamp = plant.send()
+    command = plant.wait_command(1)
+    target = plant.targets[0]
+    xd = np.array([target.point.x, target.point.y, target.point.z])
+    # the servo's first action is 0 (the laser is not seen yet): x^d is x^d_0 itself
+    np.testing.assert_allclose(xd, initial_target(plant.out.joints[0]), atol=1e-9)
+    np.testing.assert_allclose(command.position, joint_targets(xd), atol=1e-9)
+    assert target.header.frame_id == 'rlp_base'
+    assert command.header.stamp.sec == target.header.stamp.sec == stamp
+    assert node.frames == 1
+
+
+def test_laser_only_during_an_episode(context, executor):
+    plant = Plant(executor)
+    node = policy_node(context, executor, episode_frames=3)
+    plant.connect()
+    plant.send()                                        # no episode yet: ignored
+    spin_for(executor, 0.3)
+    assert not plant.commands and True not in plant.lasers
+    plant.start()
+    for frame in range(1, 4):
+        plant.send()
+        plant.wait_command(frame)
+        plant.step()
+    spin_until(executor, lambda: plant.lasers and plant.lasers[-1] is False)
+    plant.send()                                        # after the episode: ignored
+    spin_for(executor, 0.3)
+    assert len(plant.commands) == 3 and plant.lasers[-1] is False
+    assert not node.active
+
+
+def test_episode_signal_starts_each_new_value_once(context, executor):
+    plant = Plant(executor)
+    plant.episode_pub.publish(UInt32(data=5))          # before the node exists: latched
+    node = policy_node(context, executor)
+    plant.connect()
+    spin_until(executor, lambda: node.episodes == 1)
+    plant.episode_pub.publish(UInt32(data=5))          # the same episode again
+    spin_for(executor, 0.3)
+    assert node.episodes == 1
+    plant.episode_pub.publish(UInt32(data=6))
+    spin_until(executor, lambda: node.episodes == 2)
+    plant.start()                                       # the service starts one too
+    assert node.episodes == 3 and node.active
+
+
+def test_bad_images_are_skipped_and_counted(context, executor):
+    plant = Plant(executor)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.start()
+    small = image_msgs.encode(np.zeros((64, 64, 3), np.uint8), Header())
+    bgr = image_msgs.encode(plant.image, Header())
+    bgr.encoding = 'bgr8'
+    short = image_msgs.encode(plant.image, Header())
+    short.data = short.data[:-3]
+    for msg in (small, bgr, short):
+        plant.send(msg)
+    plant.send()                                        # a good one after them
+    plant.wait_command(1)
+    assert len(plant.commands) == 1
+    assert node.dropped == {'size': 1, 'encoding': 1, 'data': 1}
+
+
+def test_missing_model_is_a_one_line_error(context, tmp_path):
+    with pytest.raises(ValueError, match='model not found'):
+        PolicyNode(context=context, parameter_overrides=[
+            Parameter('policy', value='rl'), Parameter('model', value=str(tmp_path / 'no.pt'))])
+    with pytest.raises(ValueError, match="policy must be 'rl' or 'servo'"):
+        PolicyNode(context=context, parameter_overrides=[Parameter('policy', value='dqn')])
+
+
+def test_process_exits_2_with_one_line_for_a_missing_model(tmp_path):
+    env = dict(__import__('os').environ, PYTHONPATH=':'.join(PKGS + [
+        __import__('os').environ.get('PYTHONPATH', '')]))
+    proc = subprocess.run(
+        [sys.executable, '-m', 'rlp_policy_pkg.policy_node', '--ros-args',
+         '-p', 'policy:=rl', '-p', f'model:={tmp_path / "no.pt"}'],
+        env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    errors = [line for line in proc.stderr.splitlines() if 'policy_node' in line]
+    assert errors == [f'policy_node: error: model not found: {tmp_path / "no.pt"}']

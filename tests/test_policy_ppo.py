@@ -1,0 +1,161 @@
+"""PPO (paper eqs. 7-10) with GAE, rollouts with recurrent state, curricula."""
+import math
+
+import pytest
+import torch
+
+from rlp_policy_pkg import ppo
+from rlp_policy_pkg.config import Config, recipe
+from rlp_policy_pkg.curricula import Curriculum
+from rlp_policy_pkg.rollout import RolloutCollector
+from rlp_policy_pkg.networks import Agent
+from rlp_policy_pkg.toy_env import ToyVectorEnv
+from rlp_policy_pkg.train import Trainer
+
+
+def tiny(**kw):
+    base = dict(hidden=16, rollout_frames=96, envs_per_worker=3, seq_len=8, minibatch_frames=24,
+                epochs=2, max_steps=12, curriculum='sdc', total_frames=960)
+    base.update(kw)
+    return Config(**base)
+
+
+def test_paper_defaults():
+    cfg = recipe('paper')
+    assert (cfg.c1, cfg.c2, cfg.gamma) == (1.0, 0.01, 0.99)
+    assert (cfg.actor_lr, cfg.critic_lr) == (5e-5, 1e-3)
+    assert (cfg.minibatch_frames, cfg.epochs, cfg.rollout_frames, cfg.total_frames) == (256, 5, 4096, 10**7)
+    assert cfg.beta == 0.05 and cfg.clip_eps == 0.2 and cfg.network == 'lstm'
+    cfg.validate(1)
+    with pytest.raises(ValueError):
+        Config(rollout_frames=100).validate(1)
+
+
+def test_gae_on_a_hand_example():
+    rewards = torch.tensor([[1.0], [2.0], [3.0]])
+    q = torch.tensor([[0.5], [1.0], [1.5]])
+    boot_q = torch.tensor([[1.0], [0.0], [2.0]])       # step 1 ends its episode (terminal)
+    dones = torch.tensor([[False], [True], [False]])
+    adv = ppo.gae(rewards, q, boot_q, dones, gamma=0.5, lam=0.5)
+    # delta = r + 0.5 boot_q - q = 1.0, 1.0, 2.5; A2 = 2.5, A1 = 1.0 (cut), A0 = 1.0 + 0.25 * 1.0
+    torch.testing.assert_close(adv, torch.tensor([[1.25], [1.0], [2.5]]))
+    cfg = Config(gamma=0.5)
+    buf = {'rewards': rewards, 'boot_q': boot_q, 'q': q}
+    torch.testing.assert_close(ppo.q_targets(cfg, buf, adv), torch.tensor([[1.5], [2.0], [4.0]]))
+    cfg.q_target = 'lambda'
+    torch.testing.assert_close(ppo.q_targets(cfg, buf, adv), adv + q)
+
+
+def test_clipped_surrogate_on_a_hand_example():
+    ratio = torch.tensor([0.5, 1.0, 1.5, 1.5])
+    adv = torch.tensor([1.0, -1.0, 2.0, -1.0])
+    # min(ratio A, clip(ratio, 0.8, 1.2) A) = 0.5, -1.0, 2.4, -1.5
+    loss = ppo.clipped_surrogate(ratio, adv, 0.2)
+    assert loss.item() == pytest.approx(-(0.5 - 1.0 + 2.4 - 1.5) / 4)
+
+
+def test_curricula_schedules():
+    assert [Curriculum('eie', 100).tau(f) for f in (0, 50, 500)] == [0.0, 0.0, 0.0]
+    assert [Curriculum('ere', 100).tau(f) for f in (0, 50, 500)] == [1.0, 1.0, 1.0]
+    assert [Curriculum('lic', 100).tau(f) for f in (0, 25, 100, 500)] == [0.0, 0.25, 1.0, 1.0]
+    sdc = Curriculum('SDC', 100)
+    assert sdc.tau(10) is None and sdc.tau_mode == 'policy'
+    assert Curriculum('lic', 1).tau_mode == 'fixed'
+    with pytest.raises(ValueError):
+        Curriculum('abc', 1)
+
+
+def test_lic_sets_the_env_level_and_tau_is_logged_every_iteration():
+    cfg = tiny(curriculum='lic', total_frames=384)
+    trainer = Trainer(cfg, env=ToyVectorEnv(3, max_steps=12, seed=0))
+    taus = []
+    for _ in range(3):
+        m = trainer.train_iteration()
+        taus.append(m['tau'])
+        assert trainer.env._tau == pytest.approx((trainer.frames - 96) / 384)
+    assert taus == pytest.approx([0.0, 0.25, 0.5])
+    sdc = Trainer(tiny(), env=ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=0))
+    m = sdc.train_iteration()
+    assert 0.0 < m['tau'] < 1.0                        # the policy's own choice, sigmoid(a[3])
+
+
+def collect(cfg, env, seed=0):
+    torch.manual_seed(seed)
+    agent = Agent(cfg)
+    collector = RolloutCollector(env, agent, cfg)
+    collector.restart(seed)
+    buf, stats = collector.collect(cfg.rollout_frames // cfg.envs_per_worker)
+    return agent, buf
+
+
+@pytest.mark.parametrize('network', ['lstm', 'lstm2', 'fc'])
+def test_update_recomputes_the_rollouts_log_probs_and_q_values(network):
+    """Same parameters: the training sequences reproduce the rollout's numbers to 1e-5."""
+    cfg = tiny(network=network, rollout_frames=192)
+    env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', end_prob=0.1, seed=3)
+    agent, buf = collect(cfg, env)
+    seqs = ppo.prepare(cfg, buf)
+    starts = seqs['starts']
+    # Episode boundaries inside sequences, sequences that begin mid-episode, and SDC tau steps.
+    assert starts[1:].any() and (~starts[0]).any() and (seqs['masks'][..., 3] == 1).any()
+    assert (seqs['state0'][0].abs().sum((0, 2)) > 0).any() or network == 'fc'
+    with torch.no_grad():
+        logp, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], starts,
+                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])))
+        torch.testing.assert_close(logp, seqs['logp'], rtol=0, atol=1e-5)
+        torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
+        idx = torch.tensor([5, 0, 3])                  # a minibatch, as update() takes them
+        ah, ac, ch, cc = (s[:, idx] for s in seqs['state0'])
+        logp_mb, _, q_mb = agent.evaluate(seqs['obs'][:, idx], seqs['priv'][:, idx],
+                                          seqs['actions'][:, idx], starts[:, idx],
+                                          seqs['masks'][:, idx], ((ah, ac), (ch, cc)))
+        torch.testing.assert_close(logp_mb, seqs['logp'][:, idx], rtol=0, atol=1e-5)
+        torch.testing.assert_close(q_mb, seqs['q'][:, idx], rtol=0, atol=1e-5)
+    # boot_q is the next step's recorded Q within an episode
+    cont = ~buf['dones'][:-1]
+    torch.testing.assert_close(buf['boot_q'][:-1][cont], buf['q'][1:][cont])
+
+
+def test_tau_steps_train_only_tau_and_other_steps_only_positions():
+    cfg = tiny(rollout_frames=192)
+    env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=1)
+    agent, buf = collect(cfg, env)
+    tau_steps = buf['masks'][..., 3] == 1
+    assert tau_steps.any() and (buf['masks'][tau_steps] == torch.tensor([0., 0, 0, 1])).all()
+    assert (buf['masks'][~tau_steps] == torch.tensor([1., 1, 1, 0])).all()
+    seqs = ppo.prepare(cfg, buf)
+    state = tuple(zip(seqs['state0'][::2], seqs['state0'][1::2]))
+    logp, _, _ = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
+                                seqs['masks'], state)
+    tau_seq = seqs['masks'][..., 3] == 1
+    g_tau = torch.autograd.grad(logp[tau_seq].sum(), agent.log_std, retain_graph=True)[0]
+    g_pos = torch.autograd.grad(logp[~tau_seq].sum(), agent.log_std)[0]
+    assert (g_tau[:3] == 0).all() and g_tau[3] != 0
+    assert (g_pos[3] == 0).all() and (g_pos[:3] != 0).all()
+    # fixed curricula never train tau
+    cfg2 = tiny(curriculum='ere', rollout_frames=96)
+    _, buf2 = collect(cfg2, ToyVectorEnv(3, max_steps=12, tau=1.0, seed=1))
+    assert (buf2['masks'] == torch.tensor([1., 1, 1, 0])).all()
+
+
+def test_a_time_limit_bootstraps_from_the_final_observation():
+    env = ToyVectorEnv(3, max_steps=6, end_prob=0.0, seed=0)
+    _, buf = collect(tiny(curriculum='eie', rollout_frames=96), env)
+    truncated = buf['dones']
+    assert truncated.any()
+    assert (buf['boot_q'][truncated] != 0).all()
+    _, buf = collect(tiny(curriculum='eie', rollout_frames=96, bootstrap_truncated=False),
+                     ToyVectorEnv(3, max_steps=6, end_prob=0.0, seed=0))
+    assert (buf['boot_q'][buf['dones']] == 0).all()
+
+
+def test_an_iteration_updates_the_networks_and_reports_every_metric():
+    cfg = tiny()
+    trainer = Trainer(cfg, env=ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=0))
+    before = [p.detach().clone() for p in trainer.agent.parameters()]
+    m = trainer.train_iteration()
+    assert all(not torch.equal(a, b) for a, b in zip(before, trainer.agent.parameters()))
+    for key in ('policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
+                'fps', 'env_time', 'inference_time', 'update_time'):
+        assert math.isfinite(m[key]), key
+    assert m['frames'] == 96 and m['iteration'] == 1
