@@ -105,8 +105,10 @@ def test_runs_merge_so_policies_sit_side_by_side(evaluated, tmp_path):
 
 
 def test_paper_table_layout_with_an_empty_path():
-    stats = {('a', 0.0, 'circle'): {'hausdorff': 4.0}, ('a', 0.0, 'lemniscate'): {'hausdorff': math.inf},
-             ('b', 0.0, 'circle'): {'hausdorff': 2.0}, ('b', 0.0, 'lemniscate'): {'hausdorff': 6.0}}
+    stats = {('a', 0.0, 'circle'): {'hausdorff': 4.0},
+             ('a', 0.0, 'lemniscate'): {'hausdorff': math.inf},     # no path: inf
+             ('b', 0.0, 'circle'): {'hausdorff': 2.0},
+             ('b', 0.0, 'lemniscate'): {'hausdorff': 6.0}}
     header, rows, _ = E.paper_table(stats, 0.0, 'hausdorff', True)
     assert header == ['policy', '(a) circle', '(c) lemniscate', 'mean']
     assert rows[0][0] == 'a' and rows[0][2] == math.inf and rows[0][3] == 4.0

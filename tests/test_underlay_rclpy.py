@@ -413,3 +413,21 @@ def test_a_spinning_node_exits_cleanly_on_a_signal(signum):
     assert process.returncode == 0, err
     assert 'clean exit' in out
     assert 'Traceback' not in err
+
+
+def test_node_list_sees_the_nodes_of_every_other_participant():
+    contexts, nodes = [], []
+    try:
+        for i in range(3):
+            ctx = Context()
+            rclpy.init(context=ctx, args=[])
+            contexts.append(ctx)
+            nodes.append(Node(f'member_{i}', context=ctx))
+        expected = {(f'member_{i}', '/') for i in range(3)}
+        deadline = time.monotonic() + 10
+        while not expected <= set(nodes[0].get_node_names_and_namespaces()):
+            assert time.monotonic() < deadline, nodes[0].get_node_names_and_namespaces()
+            time.sleep(0.01)
+    finally:
+        for ctx in contexts:
+            ctx.try_shutdown()

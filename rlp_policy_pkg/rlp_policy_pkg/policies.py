@@ -9,6 +9,7 @@ policy may use info['episode_start'] and info['tau_step'] but never the privileg
 A policy with `uses_tau_step = True` expects each episode to begin with the blank tau-step
 observation of SDC (evaluation then runs the env in tau_mode='policy' with the tau forced).
 """
+import inspect
 import os
 
 import numpy as np
@@ -47,17 +48,21 @@ class ServoPolicy(Policy):
 class ActorPolicy(Policy):
     """A trained actor (checkpoint.load_actor) behind the Policy interface."""
 
-    def __init__(self, actor, name, deterministic=True):
+    def __init__(self, actor, name, deterministic=True, uses_tau_step=False):
         self.actor = actor
         self.name = name
         self.deterministic = deterministic
-        self.uses_tau_step = bool(getattr(actor, 'uses_tau_step', False))
+        self.uses_tau_step = bool(uses_tau_step)
+        self._takes_starts = 'starts' in inspect.signature(actor.act).parameters
 
     def reset(self, n):
         self.actor.reset(n)
 
     def act(self, obs, info=None):
-        actions = self.actor.act(obs, info, deterministic=self.deterministic)
+        kwargs = {'deterministic': self.deterministic}
+        if self._takes_starts and info is not None and 'episode_start' in info:
+            kwargs['starts'] = info['episode_start']     # clears memory where episodes begin
+        actions = self.actor.act(obs, info, **kwargs)
         if hasattr(actions, 'detach'):                      # a torch tensor
             actions = actions.detach().cpu().numpy()
         return np.asarray(actions, np.float32).reshape(len(obs), 4)
@@ -91,7 +96,12 @@ def load_policy(name_or_path, device='cpu', deterministic=True):
         raise ValueError(f'cannot load {path}: {e}') from None
     try:
         actor = load_actor(path, device)
+        uses_tau_step = getattr(actor, 'uses_tau_step', None)
+        if uses_tau_step is None:          # SDC-trained actors expect the tau step first
+            from .checkpoint import load
+            uses_tau_step = getattr(load(path)['config'], 'curriculum', None) == 'sdc'
     except Exception as e:          # any loader failure becomes the one-line start-up error
-        raise ValueError(f'cannot load model {path}: {e}') from None
+        message = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f'cannot load model {path}: {message}') from None
     name = os.path.splitext(os.path.basename(path))[0]
-    return ActorPolicy(actor, name, deterministic)
+    return ActorPolicy(actor, name, deterministic, uses_tau_step)

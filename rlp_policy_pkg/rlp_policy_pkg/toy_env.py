@@ -43,7 +43,7 @@ class ToyVectorEnv:
     def _begin(self, i):
         self.t[i], self.ret[i] = 0, 0.0
         if self.tau_mode == 'policy':
-            self.tau_step[i] = True
+            self.tau_step[i], self.tau[i] = True, 0.0
         else:
             self._place(i, self._tau)
 
@@ -67,6 +67,8 @@ class ToyVectorEnv:
 
     def _state(self, i):
         s = np.zeros(STATE_DIM, np.float32)
+        if self.tau_step[i]:
+            return s                     # nothing is known before the scene is drawn
         s[0:2], s[2:4] = self.dot[i] / 96, self.goal[i] / 96
         s[4], s[5] = self.tau[i], self.t[i] / self.max_steps
         return s

@@ -36,7 +36,7 @@ class Graph:
     """One per context: a cache of the DDS graph, refreshed whenever it is queried."""
 
     def __init__(self, participant):
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rmw_dds_common.msg import Gid, NodeEntitiesInfo, ParticipantEntitiesInfo
         self._Gid, self._NodeInfo, self._Info = Gid, NodeEntitiesInfo, ParticipantEntitiesInfo
         self._lock = threading.RLock()
@@ -50,8 +50,13 @@ class Graph:
         dds.ensure_type_info(ParticipantEntitiesInfo._dds_type)
         topic = Topic(participant, DISCOVERY_TOPIC, ParticipantEntitiesInfo._dds_type)
         self._info_writer = DataWriter(participant, topic, dds.endpoint_qos(profile, user_data))
+        # The topic is keyless: every participant's samples share one instance, so a
+        # KEEP_LAST 1 reader would keep only the latest participant's. Keep them all.
+        everything = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._info_reader = DataReader(participant, topic,
-                                       dds.endpoint_qos(profile, user_data, reader=True))
+                                       dds.endpoint_qos(everything, user_data, reader=True))
         self._alive_participants = set()
         self._endpoints = {}          # gid -> Endpoint
         self._remote_nodes = {}       # participant gid -> [(namespace, name, readers, writers)]

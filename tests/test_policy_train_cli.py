@@ -1,0 +1,146 @@
+"""The training CLI: logs, checkpoints, exact --resume, SIGTERM, bad checkpoints."""
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import torch
+
+from rlp_policy_pkg import checkpoint
+from rlp_policy_pkg.train import COLUMNS, main
+
+# Four envs x 24 frames an iteration, tiny networks: a few seconds a run.
+TOY = ['--env', 'toy', '--rollout-frames', '96', '--envs-per-worker', '4', '--seq-len', '8',
+       '--minibatch-frames', '32', '--epochs', '2', '--max-steps', '16', '--hidden', '8',
+       '--threads', '1', '--no-tensorboard', '--quiet']
+
+
+def rows(out):
+    with open(os.path.join(out, 'progress.csv'), newline='') as f:
+        return list(csv.DictReader(f))
+
+
+def wait_for(predicate, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'timed out waiting for {what}')
+
+
+def test_ros2_run_train_writes_csv_tensorboard_and_checkpoints(tmp_path):
+    out = tmp_path / 'run'
+    args = [a for a in TOY if a != '--no-tensorboard']
+    proc = subprocess.run(['ros2', 'run', 'rlp_policy_pkg', 'train', *args, '--curriculum', 'sdc',
+                           '--frames', '384', '--ckpt-every', '2', '--out', str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    table = rows(out)
+    assert [int(r['iteration']) for r in table] == [1, 2, 3, 4]
+    assert [int(r['frames']) for r in table] == [96, 192, 288, 384]
+    assert set(COLUMNS) <= set(table[0])
+    assert {'frames', 'episode_reward', 'remaining', 'tau'} <= set(table[0])
+    assert all(0.0 <= float(r['tau']) <= 1.0 for r in table)
+    assert any(name.startswith('events.out.tfevents') for name in os.listdir(out / 'tb'))
+    ckpt = torch.load(out / 'checkpoint.pt', weights_only=True)
+    assert ckpt['counters']['frames'] == 384 and ckpt['kind'] == 'train'
+    assert not [n for n in os.listdir(out) if '.tmp' in n]
+    policy = checkpoint.load_actor(out / 'policy.pt')
+    policy.reset(2)
+    a = policy.act(np.zeros((2, 3, 96, 96), np.uint8), {})
+    assert a.shape == (2, 4) and a.dtype == np.float32
+
+
+def test_a_real_environment_run(tmp_path):
+    out = tmp_path / 'spr'
+    code = main(['--env', 'spr', '--curriculum', 'sdc', '--frames', '256', '--rollout-frames', '256',
+                 '--envs-per-worker', '4', '--seq-len', '32', '--minibatch-frames', '128',
+                 '--epochs', '1', '--hidden', '16', '--threads', '1', '--no-tensorboard', '--quiet',
+                 '--out', str(out)])
+    assert code == 0
+    (row,) = rows(out)
+    assert int(row['frames']) == 256 and np.isfinite(float(row['q_loss']))
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    env = SPRVectorEnv(2, tau_mode='policy', seed=0)
+    obs, info = env.reset(seed=0)
+    policy = checkpoint.load_actor(out / 'checkpoint.pt')
+    policy.reset(2)
+    for _ in range(3):
+        obs, *_ , info = env.step(policy.act(obs, info))
+
+
+def test_resume_reproduces_an_uninterrupted_run(tmp_path):
+    whole, parts = str(tmp_path / 'whole'), str(tmp_path / 'parts')
+    common = TOY + ['--curriculum', 'sdc', '--ckpt-every', '2', '--seed', '3']
+    assert main(common + ['--frames', '384', '--out', whole]) == 0
+    assert main(common + ['--frames', '192', '--out', parts]) == 0
+    assert main(common + ['--frames', '384', '--out', parts, '--resume']) == 0
+    a = torch.load(os.path.join(whole, 'checkpoint.pt'), weights_only=True)
+    b = torch.load(os.path.join(parts, 'checkpoint.pt'), weights_only=True)
+    assert a['counters']['iteration'] == b['counters']['iteration'] == 4
+    for key, tensor in a['model'].items():
+        assert torch.equal(tensor, b['model'][key]), key
+    for name in ('optim_actor', 'optim_critic'):
+        for sa, sb in zip(a[name]['state'].values(), b[name]['state'].values()):
+            assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert torch.equal(a['workers'][0]['rng']['torch'], b['workers'][0]['rng']['torch'])
+    keep = ('iteration', 'frames', 'episodes', 'episode_reward', 'remaining', 'tau', 'q_loss')
+    assert [[r[k] for k in keep] for r in rows(whole)] == [[r[k] for k in keep] for r in rows(parts)]
+
+
+def test_sigterm_writes_a_checkpoint_and_exits_0(tmp_path):
+    out = tmp_path / 'long'
+    proc = subprocess.Popen([sys.executable, '-m', 'rlp_policy_pkg.train', *TOY, '--frames', '100000000',
+                             '--ckpt-every', '1000', '--out', str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: (out / 'progress.csv').exists() and len(rows(out)) >= 1, 60, 'an iteration')
+        assert not (out / 'checkpoint.pt').exists()
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, stderr
+    assert 'stopped: checkpoint' in stdout
+    ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
+    assert ckpt['counters']['iteration'] >= 1
+
+
+def test_corrupt_or_mismatched_checkpoints_are_one_line_errors(tmp_path, capsys):
+    good = str(tmp_path / 'good')
+    assert main(TOY + ['--frames', '96', '--out', good]) == 0
+    path = os.path.join(good, 'checkpoint.pt')
+    capsys.readouterr()
+
+    assert main(TOY + ['--frames', '192', '--out', good, '--resume', '--network', 'fc']) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and 'network' in err
+
+    for name, content in (('garbage', b'not a checkpoint at all'),
+                          ('truncated', open(path, 'rb').read()[:2000])):
+        bad = tmp_path / f'{name}.pt'
+        bad.write_bytes(content)
+        assert main(TOY + ['--frames', '192', '--out', good, '--resume', str(bad)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and 'corrupt' in err, err
+        with pytest.raises(checkpoint.CheckpointError, match='corrupt'):
+            checkpoint.load_actor(bad)
+
+    assert main(TOY + ['--out', good, '--resume', str(tmp_path / 'missing.pt')]) == 2
+    assert 'no such file' in capsys.readouterr().err
+
+    ckpt = torch.load(path, weights_only=True)
+    ckpt['model']['mu_head.weight'] = torch.zeros(3, 3)
+    torch.save(ckpt, tmp_path / 'shapes.pt')
+    with pytest.raises(checkpoint.CheckpointError, match='mu_head.weight has shape'):
+        checkpoint.load_actor(tmp_path / 'shapes.pt')
+    ckpt['version'] = 99
+    torch.save(ckpt, tmp_path / 'version.pt')
+    assert main(TOY + ['--out', good, '--resume', str(tmp_path / 'version.pt')]) == 2
+    assert 'version 99' in capsys.readouterr().err
