@@ -431,3 +431,35 @@ def test_node_list_sees_the_nodes_of_every_other_participant():
     finally:
         for ctx in contexts:
             ctx.try_shutdown()
+
+
+def test_parameters_can_be_read_and_set_through_the_parameter_services(context, executor):
+    from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+    target, caller = make_nodes(context, executor, 'sim_node', 'operator')
+    target.declare_parameter('pattern', 'circle')
+    target.declare_parameter('tau', 0.0)
+    setter = caller.create_client(SetParameters, '/sim_node/set_parameters')
+    getter = caller.create_client(GetParameters, '/sim_node/get_parameters')
+    lister = caller.create_client(ListParameters, '/sim_node/list_parameters')
+    for client in (setter, getter, lister):
+        assert client.wait_for_service(timeout_sec=10)
+
+    request = SetParameters.Request(parameters=[
+        Parameter('pattern', value='lemniscate').to_parameter_msg(),
+        Parameter('tau', value='not a number').to_parameter_msg()])
+    future = setter.call_async(request)
+    executor.spin_until_future_complete(future, timeout_sec=10)
+    ok, refused = future.result().results
+    assert ok.successful and not refused.successful
+    assert target.get_parameter('pattern').value == 'lemniscate'
+
+    future = getter.call_async(GetParameters.Request(names=['pattern', 'tau']))
+    executor.spin_until_future_complete(future, timeout_sec=10)
+    values = future.result().values
+    assert values[0].string_value == 'lemniscate' and values[1].double_value == 0.0
+
+    future = lister.call_async(ListParameters.Request())
+    executor.spin_until_future_complete(future, timeout_sec=10)
+    assert {'pattern', 'tau', 'use_sim_time'} <= set(future.result().result.names)
+    assert ('/sim_node/set_parameters', ['rcl_interfaces/srv/SetParameters']) in \
+        caller.get_service_names_and_types()

@@ -74,6 +74,10 @@ class Node:
             self.declare_parameter('use_sim_time', False)
 
         self._context._graph.add_node(id(self), self._namespace, self._name)
+        if start_parameter_services:
+            from rclpy.parameter_service import ParameterService
+            with self._context._graph.batch():
+                self._parameter_service = ParameterService(self)
         self._context._entities_changed()
 
     # -- identity -------------------------------------------------------------------------------
@@ -198,8 +202,9 @@ class Node:
         group = callback_group or self._default_callback_group
         service = Service(self, srv_type, self.resolve_service_name(srv_name), callback, group,
                           qos_profile)
-        for gid, is_writer in zip(service._gids, (False, True)):
-            self._graph_associate(gid, is_writer)
+        with self._context._graph.batch():
+            for gid, is_writer in zip(service._gids, (False, True)):
+                self._graph_associate(gid, is_writer)
         self.services.append(service)
         return self._added(service, group)
 
@@ -208,8 +213,9 @@ class Node:
         _check_srv_type(srv_type)
         group = callback_group or self._default_callback_group
         client = Client(self, srv_type, self.resolve_service_name(srv_name), qos_profile, group)
-        for gid, is_writer in zip(client._gids, (False, True)):
-            self._graph_associate(gid, is_writer)
+        with self._context._graph.batch():
+            for gid, is_writer in zip(client._gids, (False, True)):
+                self._graph_associate(gid, is_writer)
         self.clients.append(client)
         return self._added(client, group)
 
@@ -252,10 +258,11 @@ class Node:
         return True
 
     def destroy_node(self):
-        for collection in (self.publishers, self.subscriptions, self.timers, self.services,
-                           self.clients, self.guards):
-            for entity in list(collection):
-                self._destroy_entity(entity, collection)
+        with self._context._graph.batch():
+            for collection in (self.publishers, self.subscriptions, self.timers,
+                               self.services, self.clients, self.guards):
+                for entity in list(collection):
+                    self._destroy_entity(entity, collection)
         if self.executor is not None:
             self.executor.remove_node(self)
         if self._context.ok():

@@ -91,20 +91,42 @@ class Parameter:
     def get_parameter_value(self):
         from rcl_interfaces.msg import ParameterValue
         pv = ParameterValue(type=self._type_.value)
-        field = {
-            Parameter.Type.BOOL: 'bool_value', Parameter.Type.INTEGER: 'integer_value',
-            Parameter.Type.DOUBLE: 'double_value', Parameter.Type.STRING: 'string_value',
-            Parameter.Type.BYTE_ARRAY: 'byte_array_value',
-            Parameter.Type.BOOL_ARRAY: 'bool_array_value',
-            Parameter.Type.INTEGER_ARRAY: 'integer_array_value',
-            Parameter.Type.DOUBLE_ARRAY: 'double_array_value',
-            Parameter.Type.STRING_ARRAY: 'string_array_value',
-        }.get(self._type_)
+        field = _VALUE_FIELDS.get(self._type_)
         if field:
             setattr(pv, field, self._value)
         return pv
+
+    def to_parameter_msg(self):
+        from rcl_interfaces.msg import Parameter as ParameterMsg
+        return ParameterMsg(name=self._name, value=self.get_parameter_value())
+
+    @classmethod
+    def from_parameter_msg(cls, param_msg):
+        value = parameter_value_to_python(param_msg.value)
+        return cls(param_msg.name, Parameter.Type(param_msg.value.type), value)
 
 
 def _is_ndarray(value):
     return type(value).__name__ == 'ndarray'
 
+
+
+_VALUE_FIELDS = {
+    Parameter.Type.BOOL: 'bool_value', Parameter.Type.INTEGER: 'integer_value',
+    Parameter.Type.DOUBLE: 'double_value', Parameter.Type.STRING: 'string_value',
+    Parameter.Type.BYTE_ARRAY: 'byte_array_value', Parameter.Type.BOOL_ARRAY: 'bool_array_value',
+    Parameter.Type.INTEGER_ARRAY: 'integer_array_value',
+    Parameter.Type.DOUBLE_ARRAY: 'double_array_value',
+    Parameter.Type.STRING_ARRAY: 'string_array_value',
+}
+
+
+def parameter_value_to_python(parameter_value):
+    """The Python value held by an rcl_interfaces/ParameterValue (None when NOT_SET)."""
+    field = _VALUE_FIELDS.get(Parameter.Type(parameter_value.type))
+    if field is None:
+        return None
+    value = getattr(parameter_value, field)
+    if Parameter.Type(parameter_value.type).name.endswith('_ARRAY'):
+        value = list(value)
+    return value

@@ -5,6 +5,7 @@ owns which endpoint comes from the ParticipantEntitiesInfo messages that every R
 publishes on `ros_discovery_info` (TRANSIENT_LOCAL). This process publishes its own, so a
 Jazzy `ros2 node list` lists underlay nodes.
 """
+import contextlib
 import threading
 
 from cyclonedds.builtin import (BuiltinDataReader, BuiltinTopicDcpsParticipant,
@@ -61,7 +62,9 @@ class Graph:
         self._endpoints = {}          # gid -> Endpoint
         self._remote_nodes = {}       # participant gid -> [(namespace, name, readers, writers)]
         self._local_nodes = {}        # key -> [namespace, name, set(readers), set(writers)]
-        self._handle_to_participant = {}
+        self._gid_cache = {}
+        self._batch_depth = 0
+        self._dirty = False
 
     # -- this process's nodes -------------------------------------------------------------
 
@@ -87,17 +90,37 @@ class Graph:
                 node[3 if is_writer else 2].discard(gid)
                 self._publish()
 
+    @contextlib.contextmanager
+    def batch(self):
+        """Publish one ParticipantEntitiesInfo for many changes (a node's services, say)."""
+        with self._lock:
+            self._batch_depth += 1
+            try:
+                yield
+            finally:
+                self._batch_depth -= 1
+                if self._batch_depth == 0 and self._dirty:
+                    self._publish()
+
     def _publish(self):
-        def gid(data):
-            return self._Gid(data=list(data))
+        if self._batch_depth:
+            self._dirty = True
+            return
+        self._dirty = False
         info = self._Info(
-            gid=gid(data=self.participant_gid),
+            gid=self._gid_msg(self.participant_gid),
             node_entities_info_seq=[
                 self._NodeInfo(node_namespace=ns, node_name=name,
-                               reader_gid_seq=[gid(data=g) for g in sorted(readers)],
-                               writer_gid_seq=[gid(data=g) for g in sorted(writers)])
+                               reader_gid_seq=[self._gid_msg(g) for g in sorted(readers)],
+                               writer_gid_seq=[self._gid_msg(g) for g in sorted(writers)])
                 for ns, name, readers, writers in self._local_nodes.values()])
         self._info_writer.write(info._to_dds())
+
+    def _gid_msg(self, gid):
+        msg = self._gid_cache.get(gid)
+        if msg is None:
+            msg = self._gid_cache[gid] = self._Gid(data=list(gid))
+        return msg
 
     # -- the whole graph ---------------------------------------------------------------------
 

@@ -1,0 +1,4 @@
+"""The rcl_interfaces services, built from the .srv files beside this module."""
+from rlp_underlay.interfaces import export
+
+export(globals())
