@@ -37,7 +37,7 @@ $(DEPS_STAMP): requirements.txt ros2_ws/underlay/pyproject.toml
 	@echo "[make] bootstrapping $(VENV) ($(if $(REAL_ROS),ROS 2 $$ROS_DISTRO from the system,ROS 2 underlay))"
 	@[ -x $(VENV_PY) ] || $(PYTHON) -m venv $(if $(REAL_ROS),--system-site-packages) $(VENV)
 	$(VENV_PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(if $(REAL_ROS),@echo "[make] using the sourced ROS 2; the underlay is not installed",$(VENV_PY) -m pip install --quiet --disable-pip-version-check --no-build-isolation -e ros2_ws/underlay)
+	$(if $(REAL_ROS),@echo "[make] using the sourced ROS 2; the underlay is not installed",$(VENV_PY) -m pip install --quiet --disable-pip-version-check --no-build-isolation --config-settings editable_mode=compat -e ros2_ws/underlay)
 	@touch $@
 
 build: $(BUILD_STAMP)

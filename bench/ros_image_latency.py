@@ -53,7 +53,6 @@ class RawImage(IdlStruct, typename='sensor_msgs::msg::dds_::Image_'):
 
 
 def raw_endpoint(kind, reliable_keep_all):
-    from cyclonedds.domain import DomainParticipant
     from cyclonedds.pub import DataWriter
     from cyclonedds.qos import Policy, Qos
     from cyclonedds.sub import DataReader

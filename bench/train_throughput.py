@@ -1,12 +1,18 @@
 """End-to-end PPO training frames/s with the paper's network on this machine.
 
-One worker, the SPR vector env (fast renderer), the paper recipe (CNN-LSTM, M = 4096,
-5 epochs, minibatch 256); the time of each iteration is split into env stepping, rollout
-inference and the PPO update. Goal (issue 6): at least 400 frames/s on 2 CPU cores; the
-paper reports about 80 frames/s on 8 processes and two GPUs.
+The SPR vector env (fast renderer, 8 envs a worker), the paper recipe (CNN-LSTM, M = 4096,
+5 epochs, minibatch 256, SDC), each iteration's time split into env stepping, rollout
+inference and the PPO update. Two set-ups:
+  1 worker      in this process, for each torch thread count asked for
+  N workers     `train --workers N` (N = cores), one thread each, read back from progress.csv
+Goal (issue 6): at least 400 frames/s on 2 CPU cores; the paper reports about 80 frames/s on
+8 processes and two GPUs.
 """
+import csv
 import os
+import subprocess
 import sys
+import tempfile
 import time
 
 import torch
@@ -18,49 +24,70 @@ from rlp_policy_pkg.config import recipe  # noqa: E402
 from rlp_policy_pkg.train import Trainer  # noqa: E402
 
 
-def measure(threads, rollout_frames, envs, iterations, device):
+def split(frames, wall, env, infer, update):
+    return {'frames_per_s': frames / wall, 'env_ms_per_frame': 1e3 * env / frames,
+            'inference_ms_per_frame': 1e3 * infer / frames, 'update_ms_per_frame': 1e3 * update / frames,
+            'other_ms_per_frame': 1e3 * (wall - env - infer - update) / frames}
+
+
+def one_worker(threads, rollout_frames, iterations, hidden=None):
     torch.set_num_threads(threads)
-    cfg = recipe('paper', rollout_frames=rollout_frames, envs_per_worker=envs, curriculum='sdc')
-    trainer = Trainer(cfg, device=device)
+    extra = {'hidden': hidden} if hidden else {}
+    cfg = recipe('paper', rollout_frames=rollout_frames, curriculum='sdc', **extra)
+    trainer = Trainer(cfg, threads=threads)            # as the CLI: rollouts on 1 thread
     trainer.train_iteration()                          # warm-up: allocations, oneDNN kernels
     env = infer = update = wall = 0.0
     for _ in range(iterations):
         t0 = time.perf_counter()
         m = trainer.train_iteration()
         wall += time.perf_counter() - t0
-        env += m['env_time']
-        infer += m['inference_time']
-        update += m['update_time']
-    frames = iterations * cfg.rollout_frames
+        env, infer, update = env + m['env_time'], infer + m['inference_time'], update + m['update_time']
     trainer.env.close()
-    return {'threads': threads, 'envs': envs, 'rollout_frames': rollout_frames,
-            'frames_per_s': frames / wall,
-            'env_ms_per_frame': 1e3 * env / frames, 'inference_ms_per_frame': 1e3 * infer / frames,
-            'update_ms_per_frame': 1e3 * update / frames,
-            'other_ms_per_frame': 1e3 * (wall - env - infer - update) / frames,
-            'hidden': cfg.hidden, 'network': cfg.network, 'epochs': cfg.epochs}
+    return {'setup': f'1 worker, {threads} thread(s)', 'workers': 1, 'threads': threads,
+            'hidden': cfg.hidden, **split(iterations * rollout_frames, wall, env, infer, update)}
+
+
+def n_workers(workers, rollout_frames, iterations, hidden=None):
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, '-m', 'rlp_policy_pkg.train', '--workers', str(workers),
+               '--rollout-frames', str(rollout_frames), '--frames', str((iterations + 1) * rollout_frames),
+               '--out', out, '--no-tensorboard', '--quiet', '--ckpt-every', '1000']
+        if hidden:
+            cmd += ['--hidden', str(hidden)]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        with open(os.path.join(out, 'progress.csv'), newline='') as f:
+            rows = list(csv.DictReader(f))[1:]           # the first iteration is the warm-up
+    total = lambda k: sum(float(r[k]) for r in rows)   # noqa: E731
+    wall = sum(rollout_frames / float(r['fps']) for r in rows)
+    # env and inference are the root's share; the other workers run theirs at the same time
+    return {'setup': f'{workers} workers, 1 thread each', 'workers': workers, 'threads': 1,
+            'hidden': hidden or recipe('paper').hidden,
+            **split(len(rows) * rollout_frames, wall, total('env_time'), total('inference_time'),
+                    total('update_time'))}
 
 
 def main():
     p = parser(__doc__.split('\n')[0])
-    p.add_argument('--device', default='cpu')
+    p.add_argument('--threads', type=int, nargs='*', help='1-worker thread counts (default 1 and all cores)')
+    p.add_argument('--hidden', type=int, help="override the recipe's core width")
     args = p.parse_args()
     cores = len(os.sched_getaffinity(0))
-    if args.quick:
-        runs = [measure(cores, 512, 8, 1, args.device)]
-    else:
-        runs = [measure(t, 4096, 8, 2, args.device) for t in sorted({1, cores})]
-    best = max(runs, key=lambda r: r['frames_per_s'])
+    frames, iterations = (1024, 1) if args.quick else (4096, 2)
+    runs = [one_worker(t, frames // 2 if args.quick else frames, iterations, args.hidden)
+            for t in (args.threads or ([1] if args.quick else sorted({1, cores})))]
+    if cores > 1:
+        runs.append(n_workers(cores, frames, iterations, args.hidden))
     for r in runs:
-        print(f"threads {r['threads']}: {r['frames_per_s']:.0f} frames/s = env {r['env_ms_per_frame']:.2f} + "
+        print(f"{r['setup']}: {r['frames_per_s']:.0f} frames/s = env {r['env_ms_per_frame']:.2f} + "
               f"inference {r['inference_ms_per_frame']:.2f} + update {r['update_ms_per_frame']:.2f} + "
               f"other {r['other_ms_per_frame']:.2f} ms/frame")
+    best = max(runs, key=lambda r: r['frames_per_s'])
     report('train_throughput', {'runs': runs, 'best': best, 'goal_frames_per_s': 400,
-                                'paper_frames_per_s': 80, 'cores': cores, 'device': args.device,
-                                'quick': args.quick},
+                                'paper_frames_per_s': 80, 'cores': cores, 'quick': args.quick,
+                                'rollout_frames': frames, 'load_average': os.getloadavg()},
            f"{best['frames_per_s']:.0f}", 'frames/s',
-           f"{best['frames_per_s'] / 400:.2f}x the 400 frames/s goal; {cores} cores, "
-           f"{best['threads']} threads, {args.device}; env {best['env_ms_per_frame']:.2f}, inference "
+           f"{best['frames_per_s'] / 400:.2f}x the 400 frames/s goal, {best['frames_per_s'] / 80:.1f}x the "
+           f"paper's 80; {best['setup']} on {cores} cores; env {best['env_ms_per_frame']:.2f}, inference "
            f"{best['inference_ms_per_frame']:.2f}, update {best['update_ms_per_frame']:.2f} ms/frame")
 
 

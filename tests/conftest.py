@@ -14,3 +14,8 @@ if 'ROS_DOMAIN_ID' not in os.environ:
     os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
 # Real Jazzy checks message field types only when asked; the underlay always does.
 os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')
+
+# Fixtures every test module may use: an isolated rclpy Context, a SingleThreadedExecutor on
+# it, and `ros2_process` (a `ros2 ...` subprocess that is always stopped afterwards).
+from rclpy_helpers import context, executor  # noqa: E402,F401
+from test_cli_support import ros2_process  # noqa: E402,F401

@@ -14,8 +14,8 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
-from test_cli_support import ros2_process, run_ros2  # noqa: F401 (fixture)
+from rclpy_helpers import spin_until
+from test_cli_support import run_ros2
 
 
 def unique(name):
@@ -65,9 +65,6 @@ def test_topic_echo_with_type_and_qos_options(executor, test_node, ros2_process)
     assert echo.lines[-2:] == ['data: typed', '---']
 
 
-# Remove the marker once rclpy reports a writer's QoS correctly: node.py _qos_from_dds compares
-# type(policy).__name__ with 'BestEffort', but cyclonedds names it 'Reliability.BestEffort'.
-@pytest.mark.xfail(strict=True, reason='rclpy graph reports best-effort writers as RELIABLE')
 def test_topic_echo_adapts_to_a_best_effort_publisher(executor, test_node, ros2_process):
     # A reliable reader would never match a best-effort writer; echo picks the QoS that does.
     topic = unique('echo_sensor')
@@ -100,10 +97,6 @@ def test_topic_list_and_info_show_a_test_publisher(executor, test_node):
         1, "Unknown topic '/no_such_topic_here'")
 
 
-# Remove the marker once other processes' nodes reach the graph: rlp_underlay/graph.py reads
-# the keyless ros_discovery_info with KEEP_LAST 1, so each participant's sample replaces the
-# one before (its own comes last); a KEEP_ALL reader receives them all.
-@pytest.mark.xfail(strict=True, reason='rclpy graph keeps only the last ros_discovery_info')
 def test_node_list_shows_a_talker_started_with_ros2_run(ros2_process):
     talker = ros2_process('run', 'rlp_sim_pkg', 'talker', '--ros-args', '-r',
                           '__node:=cli_listed_talker')

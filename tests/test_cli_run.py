@@ -4,9 +4,9 @@ import signal
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
-from test_cli_support import (  # noqa: F401 (fixture)
-    make_fake_package, prefix_env, python_script, ros2_process, run_ros2, wait_gone)
+from rclpy_helpers import spin_until
+from test_cli_support import (
+    make_fake_package, prefix_env, python_script, run_ros2, wait_gone)
 
 
 def test_talker_started_with_ros2_run_is_heard(executor, ros2_process):

@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_for, spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_driver_pkg'))
 

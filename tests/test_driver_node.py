@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
-from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_for, spin_until
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))

@@ -1,43 +1,23 @@
 """The launch / launch_ros Python API in-process: substitutions, arguments, Node's command line."""
-import importlib
 import json
 import os
-import pathlib
 import sys
 
 import pytest
 import yaml
 
 from test_cli_support import make_fake_package, python_script
-
-
-def _import_launch():
-    # Under pytest, tests/ is on sys.path and tests/launch/ (the test launch files) would be
-    # taken for the `launch` package; import the real one with tests/ out of the way.
-    tests_dir = str(pathlib.Path(__file__).parent)
-    module = sys.modules.get('launch')
-    if module is not None and getattr(module, '__file__', None) is None:
-        del sys.modules['launch']
-    saved = list(sys.path)
-    sys.path[:] = [p for p in sys.path if os.path.abspath(p or '.') != tests_dir]
-    try:
-        return importlib.import_module('launch')
-    finally:
-        sys.path[:] = saved
-
-
-launch = _import_launch()
-from launch import LaunchContext, LaunchDescription, LaunchService  # noqa: E402
-from launch.actions import (  # noqa: E402
+from launch import LaunchContext, LaunchDescription, LaunchService
+from launch.actions import (
     DeclareLaunchArgument, ExecuteProcess, GroupAction, LogInfo, SetLaunchConfiguration,
     Shutdown, TimerAction)
-from launch.conditions import IfCondition, UnlessCondition  # noqa: E402
-from launch.substitutions import (  # noqa: E402
+from launch.conditions import IfCondition, UnlessCondition
+from launch.substitutions import (
     EnvironmentVariable, LaunchConfiguration, PathJoinSubstitution, PythonExpression,
     SubstitutionFailure, TextSubstitution)
-from launch_ros.actions import Node, PushRosNamespace  # noqa: E402
-from launch_ros.parameter_descriptions import ParameterValue  # noqa: E402
-from launch_ros.substitutions import FindPackageShare  # noqa: E402
+from launch_ros.actions import Node, PushRosNamespace
+from launch_ros.parameter_descriptions import ParameterValue
+from launch_ros.substitutions import FindPackageShare
 
 
 def perform(substitution, **configurations):

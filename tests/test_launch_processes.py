@@ -12,11 +12,11 @@ import uuid
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
-from test_cli_support import (  # noqa: F401 (fixture)
-    make_fake_package, prefix_env, ros2_process, run_ros2, wait_gone)
+from rclpy_helpers import spin_until
+from test_cli_support import (
+    make_fake_package, prefix_env, run_ros2, wait_gone)
 
-LAUNCH_DIR = pathlib.Path(__file__).parent / 'launch'
+LAUNCH_DIR = pathlib.Path(__file__).parent / 'launch_files'
 TWO_NODES = str(LAUNCH_DIR / 'two_nodes.launch.py')
 
 

@@ -21,7 +21,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, Header
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_perception_pkg'))
 

@@ -141,3 +141,25 @@ def test_load_policy_errors_are_one_line(tmp_path):
     assert isinstance(load_policy('servo'), ServoPolicy)
     actions = load_policy('servo').act(np.zeros((2, 3, 96, 96), np.uint8))
     assert actions.shape == (2, 4) and not actions.any()
+
+
+def test_a_checkpoint_is_evaluated_through_load_actor(tmp_path):
+    """An (untrained) SDC actor saved as a policy checkpoint runs end to end."""
+    import torch
+    from rlp_policy_pkg import checkpoint
+    from rlp_policy_pkg.config import Config
+    from rlp_policy_pkg.networks import Agent
+
+    torch.manual_seed(0)
+    path = tmp_path / 'sdc.pt'
+    checkpoint.save(path, {'format': checkpoint.FORMAT, 'version': checkpoint.VERSION,
+                           'kind': 'policy', 'config': Config(curriculum='sdc').to_dict(),
+                           'model': Agent(Config()).state_dict()})
+    policy = load_policy(str(path))
+    assert policy.name == 'sdc' and policy.uses_tau_step
+    out = tmp_path / 'out'
+    assert E.main(['--policy', str(path), 'servo', '--patterns', 'circle', '--episodes', '1',
+                   '--tau', '1', '--out', str(out), '--no-progress']) == 0
+    summary = json.loads((out / 'eval_summary.json').read_text())
+    assert set(summary) == {'sdc', 'servo'}
+    assert 0.0 <= summary['sdc']['1.0']['learned_mean_remaining_gt'] <= 1.0

@@ -13,6 +13,15 @@ from rlp_policy_pkg.toy_env import ToyVectorEnv
 from rlp_policy_pkg.train import Trainer
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Tiny networks: a second OpenMP thread only adds waiting, badly so on a busy 2-core box."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 def tiny(**kw):
     base = dict(hidden=16, rollout_frames=96, envs_per_worker=3, seq_len=8, minibatch_frames=24,
                 epochs=2, max_steps=12, curriculum='sdc', total_frames=960)

@@ -13,6 +13,15 @@ import torch
 from rlp_policy_pkg import checkpoint
 from rlp_policy_pkg.train import COLUMNS, main
 
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Tiny networks: a second OpenMP thread only adds waiting, badly so on a busy 2-core box."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
 # Four envs x 24 frames an iteration, tiny networks: a few seconds a run.
 TOY = ['--env', 'toy', '--rollout-frames', '96', '--envs-per-worker', '4', '--seq-len', '8',
        '--minibatch-frames', '32', '--epochs', '2', '--max-steps', '16', '--hidden', '8',
@@ -144,3 +153,21 @@ def test_corrupt_or_mismatched_checkpoints_are_one_line_errors(tmp_path, capsys)
     torch.save(ckpt, tmp_path / 'version.pt')
     assert main(TOY + ['--out', good, '--resume', str(tmp_path / 'version.pt')]) == 2
     assert 'version 99' in capsys.readouterr().err
+
+
+def test_workers_2_launches_two_gloo_processes_and_resumes(tmp_path, capsys):
+    out = str(tmp_path / 'two')
+    common = TOY + ['--workers', '2', '--rollout-frames', '128', '--ckpt-every', '1', '--out', out]
+    env = dict(os.environ, GLOO_SOCKET_IFNAME='lo')
+    run = lambda *extra: subprocess.run([sys.executable, '-m', 'rlp_policy_pkg.train', *common, *extra],  # noqa: E731
+                                        capture_output=True, text=True, timeout=120, env=env)
+    proc = run('--frames', '128')
+    assert proc.returncode == 0, proc.stderr
+    ckpt = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
+    assert ckpt['world'] == 2 and ckpt['workers'][0]['params'] is None
+    assert ckpt['workers'][1]['params'].numel() == sum(v.numel() for v in ckpt['model'].values())
+    proc = run('--frames', '256', '--resume')
+    assert proc.returncode == 0, proc.stderr
+    assert [int(r['frames']) for r in rows(out)] == [128, 256]
+    assert main(TOY + ['--rollout-frames', '128', '--out', out, '--frames', '384', '--resume']) == 2
+    assert 'written by 2 workers' in capsys.readouterr().err

@@ -12,8 +12,7 @@ from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
-from test_cli_support import ros2_process  # noqa: F401 (fixture)
+from rclpy_helpers import spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 

@@ -22,7 +22,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import context, executor, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_until
 
 STRING_HASH = 'RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18'
 

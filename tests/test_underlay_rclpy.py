@@ -15,7 +15,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
 from rclpy.exceptions import (InvalidParameterTypeException, ParameterAlreadyDeclaredException,
                               ParameterNotDeclaredException)
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
@@ -25,7 +25,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool, Trigger
 
-from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_for, spin_until
 
 
 def make_nodes(context, executor, *names, **kwargs):

@@ -14,7 +14,8 @@ CURRICULA = ('eie', 'ere', 'lic', 'sdc')
 class Config:
     # --- network (networks.py) ---
     network: str = 'lstm'          # 'lstm' (paper), 'fc', 'lstm2', 'lstm3': the ablation of Fig. 15
-    hidden: int = 128              # ours: LSTM / FC width of actor and critic (paper silent)
+    hidden: int = 64               # ours: LSTM / FC width of actor and critic (paper silent);
+                                   # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
     critic: str = 'q'              # 'q': Q(o, s, a) as in the paper; 'v': V(o, s) (no action input)
 

@@ -50,7 +50,10 @@ class ActorCNN(nn.Module):
             nn.Flatten())
 
     def forward(self, obs):
-        return self.net(obs.float() / 255.0)
+        # conv(x / 255) with the 1/255 folded into the first kernel: one pass less over the pixels
+        conv1 = self.net[0]
+        x = nn.functional.conv2d(obs.float(), conv1.weight * (1.0 / 255.0), conv1.bias, stride=4, padding=2)
+        return self.net[2:](self.net[1](x))
 
 
 class LSTMCore(nn.Module):

@@ -9,6 +9,7 @@ policy may use info['episode_start'] and info['tau_step'] but never the privileg
 A policy with `uses_tau_step = True` expects each episode to begin with the blank tau-step
 observation of SDC (evaluation then runs the env in tau_mode='policy' with the tau forced).
 """
+import importlib.resources
 import inspect
 import os
 
@@ -68,14 +69,13 @@ class ActorPolicy(Policy):
         return np.asarray(actions, np.float32).reshape(len(obs), 4)
 
 
+SHIPPED_MODEL = ('models', 'policy.pt')      # package data, once a trained model ships
+
+
 def default_model_path():
-    """The model shipped in the package data, or None while there is none."""
-    try:
-        from . import checkpoint
-    except ImportError:
-        return None
-    path = getattr(checkpoint, 'default_model_path', lambda: None)()
-    return os.fspath(path) if path else None
+    """The model shipped in the package data (rlp_policy_pkg/models/policy.pt), or None."""
+    path = importlib.resources.files('rlp_policy_pkg').joinpath(*SHIPPED_MODEL)
+    return os.fspath(path) if path.is_file() else None
 
 
 def load_policy(name_or_path, device='cpu', deterministic=True):

@@ -139,7 +139,10 @@ class PolicyNode(Node):
                 return
             self._held = None
             self.first = False
-            joints = self.joints if self.joints is not None else np.zeros(2)
+            joints = self.joints
+            if joints is None:
+                self.get_logger().warning('no /joint_states yet: x^d_0 assumes zero joints')
+                joints = np.zeros(2)
             self.xd = initial_target(joints)
             if self.policy.uses_tau_step:       # an SDC policy first sees the blank tau step
                 self.policy.act(np.zeros_like(obs), _info(True, True))

@@ -16,9 +16,10 @@ The first action component (dx, depth in rlp_base) moves the dot very little and
 """
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
-from rlp_perception_pkg.prr import laser_mask, pattern_mask, plane_mask
+from rlp_perception_pkg.prr import PRRParams, laser_mask, pattern_mask, plane_mask
 
 ACTION_MAX = 4.0
 
@@ -32,18 +33,22 @@ class ServoParams:
     ahead_weight: float = 0.6    # cost = distance - ahead_weight * (progress along heading)
     stroke_radius: float = 2.0   # px: the target is the centroid of pattern pixels this near
     heading_memory: float = 0.5  # heading <- normalize(m * heading + (1 - m) * motion)
+    ink_value_max: int = 200     # pattern pixels: max(R, G, B) <= this. Above PRR's 100, so
+    #                              the grey fringes of strokes are chased too (ground truth
+    #                              counts them; PRR's remaining ratio does not)
+    board_margin: int = 2        # px of the board's rim never targeted
 
 
 @dataclass
 class _Track:
     """What the servo remembers about one env's episode."""
     plane: np.ndarray = None
+    inner: np.ndarray = None
     jacobian: np.ndarray = None
     probes: list = field(default_factory=list)   # dot positions seen during probing
     last_p: np.ndarray = None
     last_u: np.ndarray = None
-    heading: np.ndarray = None
-    frame: int = 0
+    heading: np.ndarray = None                   # unit direction of recent dot motion
 
 
 class Servo:
@@ -52,6 +57,7 @@ class Servo:
     def __init__(self, params=ServoParams()):
         self.params = params
         self.tracks = []
+        self._ink = PRRParams(pattern_val_max=params.ink_value_max)
 
     def reset(self, n=None, env_ids=None):
         """Forget everything (n envs), or only the envs in env_ids."""
@@ -82,15 +88,19 @@ class Servo:
         image = np.ascontiguousarray(image)
         if t.plane is None:
             t.plane = plane_mask(image)
+            # targets keep off the board's edge, where board and background pixels mix
+            size = 2 * self.params.board_margin + 1
+            t.inner = cv2.erode(t.plane, np.ones((size, size), np.uint8))
         p = _centroid(laser_mask(image, t.plane))
-        t.frame += 1
         if p is None:
             if t.last_p is None or t.jacobian is None:
                 t.last_u = None
                 return np.zeros(2)        # laser not seen yet (off in the first frame)
             p = t.last_p + t.jacobian @ t.last_u       # predicted where it went
         elif t.jacobian is not None and t.last_p is not None and t.last_u is not None:
-            self._broyden(t, p - t.last_p, t.last_u)
+            if np.linalg.norm(t.last_u) >= self.params.min_update:
+                self._broyden(t, p - t.last_p, t.last_u)
+                self._turn(t, p - t.last_p)
 
         if t.jacobian is None:
             u = self._probe(t, p)
@@ -118,19 +128,22 @@ class Servo:
         return None
 
     def _broyden(self, t, dp, du):
-        if du is None or np.linalg.norm(du) < self.params.min_update:
-            return
+        """Rank-one correction of J so that J du moves toward the observed dp."""
         j = t.jacobian + self.params.broyden_rate * np.outer(dp - t.jacobian @ du, du) / (du @ du)
-        # keep the estimate invertible and its scale sane (noise must not flip it)
+        # a noisy centroid must not make J (nearly) singular or flip it
         if abs(np.linalg.det(j)) > 0.2 * abs(np.linalg.det(t.jacobian)):
             t.jacobian = j
+
+    def _turn(self, t, dp):
+        """Follow the dot's motion dp with a smoothed heading."""
         motion = dp / (np.linalg.norm(dp) + 1e-9)
         m = self.params.heading_memory
         h = motion if t.heading is None else m * t.heading + (1 - m) * motion
         t.heading = h / (np.linalg.norm(h) + 1e-9)
 
     def _follow(self, t, image, p):
-        ys, xs = np.nonzero(pattern_mask(image, t.plane))
+        """The move toward the stroke ahead: nearest unreduced pixel, heading-biased."""
+        ys, xs = np.nonzero(pattern_mask(image, t.inner, self._ink))
         if len(xs) == 0:
             return np.zeros(2)                      # nothing left to reduce
         pts = np.stack([xs, ys], axis=1).astype(np.float64)

@@ -18,6 +18,7 @@ A checkpoint written on a signal in mid-iteration holds the state at that iterat
 resuming it restarts the episodes there (everything else is exact).
 """
 import argparse
+import contextlib
 import csv
 import dataclasses
 import json
@@ -67,8 +68,11 @@ class Trainer:
     """One worker's share of training; the root (rank 0) also owns the optimizers."""
 
     def __init__(self, cfg: Config, comm: Comm = None, device='cpu', env=None, env_kind='spr',
-                 patterns=None, stop=None):
+                 patterns=None, stop=None, threads=None):
         self.cfg, self.comm, self.device = cfg, comm or Comm.single(), torch.device(device)
+        # Rollout inference runs batches of a few frames: one thread does it best (more threads
+        # only add synchronisation); the update's large matrices use `threads` (None: unchanged).
+        self.update_threads = threads
         cfg.validate(self.comm.world)
         torch.manual_seed(cfg.seed)                  # same initial networks everywhere
         self.agent = Agent(cfg).to(self.device)
@@ -104,7 +108,8 @@ class Trainer:
             self.env.set_tau(tau)
         self.collector.env_time = self.collector.infer_time = 0.0
 
-        out = self.collector.collect(cfg.steps_per_env(comm.world), self.should_stop)
+        with self._threads(1 if self.update_threads else None):
+            out = self.collector.collect(cfg.steps_per_env(comm.world), self.should_stop)
         if out is None:
             self.restart_pending = True
             return None
@@ -116,8 +121,9 @@ class Trainer:
         t_update = time.perf_counter()
         metrics = {}
         if comm.is_root:
-            metrics = ppo.update(self.agent, self.opt_actor, self.opt_critic,
-                                 ppo.cat_sequences(gathered), cfg)
+            with self._threads(self.update_threads):
+                metrics = ppo.update(self.agent, self.opt_actor, self.opt_critic,
+                                     ppo.cat_sequences(gathered), cfg)
         t_updated = time.perf_counter()
         comm.soft_update(self.agent, cfg.beta)
         t_end = time.perf_counter()
@@ -142,6 +148,16 @@ class Trainer:
             update_time=t_updated - t_update,
             comm_time=(t_update - t_rollout) + (t_end - t_updated))
         return metrics
+
+    @contextlib.contextmanager
+    def _threads(self, n):
+        before = torch.get_num_threads()
+        if n and self.device.type == 'cpu':
+            torch.set_num_threads(n)
+        try:
+            yield
+        finally:
+            torch.set_num_threads(before)
 
     # --- checkpoints ---
     def state(self, at_iteration_start=False):
@@ -264,7 +280,7 @@ def build_parser():
     p.add_argument('--envs-per-worker', type=int, help='environments per worker (default 8)')
     p.add_argument('--seed', type=int, help='default 0')
     p.add_argument('--network', choices=NETWORKS, help='lstm (paper), fc, lstm2, lstm3')
-    p.add_argument('--hidden', type=int, help='actor / critic core width (default 128)')
+    p.add_argument('--hidden', type=int, help='actor / critic core width (default 64)')
     p.add_argument('--rollout-frames', type=int, help='M, all workers together (default 4096)')
     p.add_argument('--minibatch-frames', type=int, help='default 256')
     p.add_argument('--seq-len', type=int, help='training sequence length (default 32)')
@@ -276,7 +292,7 @@ def build_parser():
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
                    help='continue from CHECKPOINT (default: OUT/checkpoint.pt)')
     p.add_argument('--device', default='auto', choices=('auto', 'cpu', 'cuda'))
-    p.add_argument('--threads', type=int, default=0, help='torch threads per worker (0: cores / workers)')
+    p.add_argument('--threads', type=int, default=0, help='torch threads of the update per worker (default 1; rollouts always use 1)')
     p.add_argument('--env', default='spr', choices=('spr', 'toy'),
                    help='spr: the SPR environment; toy: a tiny stand-in for smoke tests')
     p.add_argument('--no-tensorboard', action='store_true')
@@ -360,9 +376,10 @@ def main(argv=None):
                             f'this run asks for {value!r}')
         cfg = dataclasses.replace(saved, **{f: v for f, v in overrides.items() if f in RESUME_MAY_CHANGE})
 
-    local_world = int(os.environ.get('LOCAL_WORLD_SIZE', world))
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()
-    torch.set_num_threads(args.threads or max(1, cores // local_world))
+    # One thread per worker by default: on a shared 2-core machine a second OpenMP thread that
+    # has to wait for a busy core makes the update several times slower; use --workers for cores.
+    threads = args.threads or 1
+    torch.set_num_threads(threads)
 
     comm = Comm.from_env(device)
     stop = threading.Event()
@@ -376,7 +393,8 @@ def main(argv=None):
     log = None
     try:
         patterns = args.patterns.split(',') if args.patterns else None
-        trainer = Trainer(cfg, comm, device, env_kind=args.env, patterns=patterns, stop=stop)
+        trainer = Trainer(cfg, comm, device, env_kind=args.env, patterns=patterns, stop=stop,
+                          threads=threads)
         if ckpt is not None:
             trainer.load(ckpt, resume_path)
             ckpt = None

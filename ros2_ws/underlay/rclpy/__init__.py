@@ -6,7 +6,7 @@ import weakref
 
 from rclpy.context import Context
 from rclpy.signals import SignalHandlerOptions
-from rclpy.utilities import get_default_context, get_rmw_implementation_identifier  # noqa
+from rclpy.utilities import get_default_context, get_rmw_implementation_identifier  # noqa: F401
 from rclpy.utilities import ok, remove_ros_args, shutdown, try_shutdown  # noqa: F401
 
 __all__ = ['init', 'shutdown', 'try_shutdown', 'ok', 'create_node', 'spin', 'spin_once',

@@ -603,29 +603,24 @@ def _range_violation(parameter, descriptor):
 
 
 def _qos_from_dds(dds_qos):
+    """The ROS QoS of a discovered endpoint, from its DDS QoS."""
     from cyclonedds.qos import Policy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     profile = QoSProfile(depth=1)
-    try:
-        reliability = dds_qos[Policy.Reliability]
+    policies = {p.__scope__: p for p in dds_qos}
+    reliability = policies.get('Reliability')
+    if reliability is not None:
         profile.reliability = (ReliabilityPolicy.BEST_EFFORT
-                               if type(reliability).__name__ == 'BestEffort'
+                               if reliability == Policy.Reliability.BestEffort
                                else ReliabilityPolicy.RELIABLE)
-    except Exception:
-        pass
-    try:
-        durability = dds_qos[Policy.Durability]
+    durability = policies.get('Durability')
+    if durability is not None:
         profile.durability = (DurabilityPolicy.TRANSIENT_LOCAL
-                              if type(durability).__name__ == 'TransientLocal'
+                              if durability == Policy.Durability.TransientLocal
                               else DurabilityPolicy.VOLATILE)
-    except Exception:
-        pass
-    try:
-        history = dds_qos[Policy.History]
-        if type(history).__name__ == 'KeepAll':
-            profile.history = HistoryPolicy.KEEP_ALL
-        else:
-            profile.depth = history.depth
-    except Exception:
-        pass
+    history = policies.get('History')
+    if history == Policy.History.KeepAll:
+        profile.history = HistoryPolicy.KEEP_ALL
+    elif history is not None:
+        profile.depth = history.depth
     return profile

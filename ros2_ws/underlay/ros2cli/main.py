@@ -6,6 +6,7 @@ ROS 2 prints on stderr before exiting with 1. Argument errors exit with 2 (argpa
 """
 import argparse
 import importlib
+import os
 import signal
 import sys
 
@@ -92,6 +93,10 @@ def main(argv=None):
         rc = signal.SIGINT  # as ros2cli does: Ctrl-C is not worth a traceback
     except RuntimeError as e:
         rc = str(e)
+    except BrokenPipeError:
+        # The reader went away (`ros2 topic list | head`): stop quietly, as shell tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     if isinstance(rc, str):
         print(rc, file=sys.stderr)
         return 1

@@ -25,7 +25,7 @@ def add_arguments(parser):
                              'field (e.g. "header.stamp")')
     parser.add_argument('-f', '--full-length', action='store_true',
                         help='Output all elements for arrays, bytes, and string with a length '
-                             f'> --truncate-length, by default they are truncated after '
+                             '> --truncate-length, by default they are truncated after '
                              f'--truncate-length elements with \'...\'')
     parser.add_argument('-l', '--truncate-length', type=int, default=DEFAULT_TRUNCATE_LENGTH,
                         help='The length to truncate arrays, bytes, and string to '
