@@ -58,8 +58,11 @@ $(FIRMWARE_STAMP): $(wildcard rlp_driver_pkg/firmware/core/*.[ch] rlp_driver_pkg
 test: $(BUILD_STAMP) $(FIRMWARE_STAMP)
 	$(IN_WS) python -m pytest tests $(PYTEST_ARGS)
 
+# make demo [PATTERN=circle,lemniscate] [TAU=0] [EPISODES=4] [POLICY=servo|rl] [DEMO_ARGS=...]
 demo: $(BUILD_STAMP) $(FIRMWARE_STAMP)
-	$(IN_WS) python scripts/demo_chatter.py
+	$(IN_WS) ros2 run rlp_policy_pkg demo $(if $(PATTERN),--pattern $(PATTERN)) \
+		$(if $(TAU),--tau $(TAU)) $(if $(EPISODES),--episodes $(EPISODES)) \
+		$(if $(POLICY),--policy $(POLICY)) $(DEMO_ARGS)
 
 bench: $(BUILD_STAMP) $(FIRMWARE_STAMP)
 	$(IN_WS) for b in bench/*.py; do python $$b $(BENCH_ARGS) || exit 1; done

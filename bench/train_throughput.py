@@ -66,12 +66,26 @@ def n_workers(workers, rollout_frames, iterations, hidden=None):
                     total('update_time'))}
 
 
+def machine_gflops():
+    """fp32 matmul GFLOP/s on one thread: this VM's speed varies, this puts runs side by side."""
+    torch.set_num_threads(1)
+    a, b = torch.randn(1024, 1024), torch.randn(1024, 1024)
+    a @ b
+    best = float('inf')
+    for _ in range(5):
+        t0 = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t0)
+    return 2 * 1024 ** 3 / best / 1e9
+
+
 def main():
     p = parser(__doc__.split('\n')[0])
     p.add_argument('--threads', type=int, nargs='*', help='1-worker thread counts (default 1 and all cores)')
     p.add_argument('--hidden', type=int, help="override the recipe's core width")
     args = p.parse_args()
     cores = len(os.sched_getaffinity(0))
+    gflops = machine_gflops()
     frames, iterations = (1024, 1) if args.quick else (4096, 2)
     runs = [one_worker(t, frames // 2 if args.quick else frames, iterations, args.hidden)
             for t in (args.threads or ([1] if args.quick else sorted({1, cores})))]
@@ -84,10 +98,11 @@ def main():
     best = max(runs, key=lambda r: r['frames_per_s'])
     report('train_throughput', {'runs': runs, 'best': best, 'goal_frames_per_s': 400,
                                 'paper_frames_per_s': 80, 'cores': cores, 'quick': args.quick,
-                                'rollout_frames': frames, 'load_average': os.getloadavg()},
+                                'rollout_frames': frames, 'load_average': os.getloadavg(),
+                                'matmul_gflops_1thread': gflops},
            f"{best['frames_per_s']:.0f}", 'frames/s',
            f"{best['frames_per_s'] / 400:.2f}x the 400 frames/s goal, {best['frames_per_s'] / 80:.1f}x the "
-           f"paper's 80; {best['setup']} on {cores} cores; env {best['env_ms_per_frame']:.2f}, inference "
+           f"paper's 80; {best['setup']} on {cores} cores ({gflops:.0f} GFLOP/s matmul); env {best['env_ms_per_frame']:.2f}, inference "
            f"{best['inference_ms_per_frame']:.2f}, update {best['update_ms_per_frame']:.2f} ms/frame")
 
 

@@ -23,6 +23,7 @@ setup(
             'evaluate = rlp_policy_pkg.evaluate:main',
             'policy_node = rlp_policy_pkg.policy_node:main',
             'train = rlp_policy_pkg.train:main',
+            'demo = rlp_policy_pkg.demo:main',
         ],
     },
 )

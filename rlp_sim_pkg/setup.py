@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'rlp_sim_pkg'
@@ -8,6 +10,7 @@ setup(
     packages=find_packages(exclude=['test']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name, ['package.xml']),
     ],
     include_package_data=True,

@@ -18,7 +18,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
+from std_srvs.srv import Trigger
 
 from rclpy_helpers import spin_for, spin_until
 
@@ -26,7 +27,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))
 
 from rlp_driver_pkg import protocol as P  # noqa: E402
-from rlp_driver_pkg.driver_node import DOWN, UP, DriverNode  # noqa: E402
+from rlp_driver_pkg.driver_node import DOWN, EPISODE_QOS, UP, DriverNode  # noqa: E402
 from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
 from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
 
@@ -254,6 +255,22 @@ def test_a_missing_port_is_retried_not_fatal(context, executor, tmp_path):
     driver = start_driver(context, executor, tmp_path / 'no_such_tty')
     spin_for(executor, 0.3)
     assert driver.state == DOWN and 'cannot open' in driver.status
+
+
+def test_start_publishes_the_episode_number_and_stamp(context, executor, board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, board.port)
+    episodes = []
+    probe.node.create_subscription(Header, '/rlp/episode', episodes.append, EPISODE_QOS)
+    client = probe.node.create_client(Trigger, '/rlp/start')
+    spin_until(executor, client.service_is_ready)
+    for number in (1, 2):
+        before = driver.get_clock().now().nanoseconds
+        future = client.call_async(Trigger.Request())
+        spin_until(executor, lambda: future.done() and len(episodes) == number)
+        assert future.result().success and f'episode {number} started' in future.result().message
+        stamp = episodes[-1].stamp.sec * 1_000_000_000 + episodes[-1].stamp.nanosec
+        assert episodes[-1].frame_id == str(number) and stamp >= before
 
 
 def node_command(executable):

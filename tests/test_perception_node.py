@@ -1,5 +1,6 @@
 """perception_node in-process with rclpy: frames in, the four outputs checked against the
-library, the episode start, every bad-input case and the rate-limited log.
+library, the episode start (/rlp/episode, stale frames dropped), every bad-input case and
+the rate-limited log.
 
 Each test has its own rclpy Context and executor (tests/rclpy_helpers.py). Frames go one
 at a time: the test waits (with a deadline) for the outputs carrying a frame's stamp
@@ -19,7 +20,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, Header
-from std_srvs.srv import Trigger
 
 from rclpy_helpers import spin_until
 
@@ -27,7 +27,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_percep
 
 from rlp_perception_pkg import image_msgs, synthetic  # noqa: E402
 from rlp_perception_pkg.metrics import remaining_ratio  # noqa: E402
-from rlp_perception_pkg.perception_node import PerceptionNode  # noqa: E402
+from rlp_perception_pkg.perception_node import EPISODE_QOS, PerceptionNode  # noqa: E402
 from rlp_perception_pkg.prr import PRR  # noqa: E402
 from rlp_perception_pkg.reward import SPRReward  # noqa: E402
 
@@ -64,10 +64,11 @@ class Rig:
         # Float32 has no header: it belongs to the frame whose image came last.
         sub(Float32, '/prr/reward', lambda m: self._keep('reward', m, None), 10)
         sub(Float32, '/prr/remaining', lambda m: self._keep('remaining', m, None), 10)
-        self.start_client = self.peer.create_client(Trigger, '/rlp/start')
+        self.episode = self.peer.create_publisher(Header, '/rlp/episode', EPISODE_QOS)
+        self.episode_count = 0
         spin_until(executor, lambda: self.peer.count_subscribers('/camera/image_raw') >= 1
                    and self.peer.count_publishers('/prr/remaining') >= 1
-                   and self.start_client.service_is_ready())
+                   and self.peer.count_subscribers('/rlp/episode') >= 1)
         self.stamp = 0
 
     def _keep(self, name, msg, header):
@@ -76,9 +77,10 @@ class Rig:
             self._last_stamp = key
         self.got[name][key] = msg
 
-    def send(self, image_msg, wait=True):
-        """Publish a frame with a fresh stamp; wait for its image, pixel and remaining."""
-        self.stamp += 1
+    def send(self, image_msg, wait=True, stamp=None):
+        """Publish a frame with a fresh stamp (or `stamp`, in seconds); wait for its image,
+        pixel and remaining."""
+        self.stamp = self.stamp + 1 if stamp is None else stamp
         image_msg.header = Header(stamp=Time(sec=self.stamp, nanosec=7), frame_id='camera')
         self.camera.publish(image_msg)
         key = (self.stamp, 7)
@@ -87,10 +89,14 @@ class Rig:
                        and key in self.got['pixel'] and key in self.got['remaining'])
         return key
 
-    def start_episode(self):
-        future = self.start_client.call_async(Trigger.Request())
-        spin_until(self.executor, future.done)
-        return future.result()
+    def start_episode(self, stamp=None):
+        """Announce a new episode as sim_node does on /rlp/start, stamped at `stamp`
+        seconds (default: the next frame's); wait until the node has it."""
+        self.episode_count += 1
+        sec = self.stamp + 1 if stamp is None else stamp
+        self.episode.publish(Header(stamp=Time(sec=sec, nanosec=7),
+                                    frame_id=str(self.episode_count)))
+        spin_until(self.executor, lambda: self.node.episode_id == str(self.episode_count))
 
 
 def _key(stamp):
@@ -167,8 +173,7 @@ def test_episode_start_makes_the_next_frame_the_pattern(context, executor, scene
     rig.send(rgb8(scene.render(dot_uv=START)))
     rig.send(rgb8(scene.render(dot_uv=(0.12, 0.0))))
     other = synthetic.random_scene(9, tau=1.0, pattern='lemniscate')
-    response = rig.start_episode()
-    assert response.success
+    rig.start_episode()
     first = other.render(dot_uv=START)
     key = rig.send(rgb8(first))
     assert np.array_equal(image_msgs.decode(rig.got['image'][key]), first)
@@ -176,6 +181,22 @@ def test_episode_start_makes_the_next_frame_the_pattern(context, executor, scene
     key = rig.send(rgb8(other.render(dot_uv=(0.0, 0.0))))
     spin_until(executor, lambda: key in rig.got['reward'])
     assert rig.node.episodes == 2
+
+
+def test_a_frame_stamped_before_the_episode_is_not_its_pattern(context, executor, scene):
+    rig = Rig(context, executor)
+    rig.send(rgb8(scene.render(dot_uv=START)))                 # episode 1: camera only
+    other = synthetic.random_scene(9, tau=1.0, pattern='lemniscate')
+    rig.start_episode(stamp=rig.stamp + 2)
+    stale = rig.send(rgb8(scene.render(dot_uv=(0.12, 0.0))), wait=False)   # the old scene
+    first = other.render(dot_uv=START)
+    key = rig.send(rgb8(first), stamp=rig.stamp + 1)           # stamped at the episode
+    assert stale not in rig.got['image'] and stale not in rig.got['remaining']
+    assert np.array_equal(image_msgs.decode(rig.got['image'][key]), first)
+    assert key not in rig.got['reward'] and rig.got['remaining'][key].data == 1.0
+    assert rig.node.episodes == 2 and rig.node.dropped == {}
+    key = rig.send(rgb8(other.render(dot_uv=(0.0, 0.0))))     # and the episode goes on
+    spin_until(executor, lambda: key in rig.got['reward'])
 
 
 def bad_images(frame):

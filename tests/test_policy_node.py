@@ -16,7 +16,7 @@ from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Bool, Header, UInt32
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
@@ -51,7 +51,7 @@ class Plant:
         sub(PointStamped, '/policy/target', self.targets.append, 50)
         self.image_pub = self.node.create_publisher(Image, '/prr/image', 10)
         self.joint_pub = self.node.create_publisher(JointState, '/joint_states', 10)
-        self.episode_pub = self.node.create_publisher(UInt32, '/rlp/episode', EPISODE_QOS)
+        self.episode_pub = self.node.create_publisher(Header, '/rlp/episode', EPISODE_QOS)
         self.start_client = self.node.create_client(Trigger, '/policy/start')
 
     def frame(self):
@@ -66,6 +66,10 @@ class Plant:
         future = self.start_client.call_async(Trigger.Request())
         spin_until(self.executor, future.done)
         assert future.result().success
+
+    def episode(self, number, sec=0):
+        """/rlp/episode as sim_node publishes it on /rlp/start."""
+        self.episode_pub.publish(Header(stamp=Time(sec=sec), frame_id=str(number)))
 
     def send(self, msg=None):
         """Publish the current joints and image (or `msg`) with the next stamp."""
@@ -104,7 +108,7 @@ def test_servo_node_traces_the_circle_in_closed_loop(context, executor):
     plant = Plant(executor)
     node = policy_node(context, executor)
     plant.connect()
-    plant.episode_pub.publish(UInt32(data=1))          # the graph-wide episode signal
+    plant.episode(1)                                    # the graph-wide episode signal
     spin_until(executor, lambda: node.active)
     for frame in range(1, 257):
         plant.send()
@@ -154,17 +158,35 @@ def test_laser_only_during_an_episode(context, executor):
 
 def test_episode_signal_starts_each_new_value_once(context, executor):
     plant = Plant(executor)
-    plant.episode_pub.publish(UInt32(data=5))          # before the node exists: latched
+    plant.episode(5)                                    # before the node exists: latched
     node = policy_node(context, executor)
     plant.connect()
     spin_until(executor, lambda: node.episodes == 1)
-    plant.episode_pub.publish(UInt32(data=5))          # the same episode again
+    plant.episode(5)                                    # the same episode again
     spin_for(executor, 0.3)
     assert node.episodes == 1
-    plant.episode_pub.publish(UInt32(data=6))
+    plant.episode(6)
     spin_until(executor, lambda: node.episodes == 2)
     plant.start()                                       # the service starts one too
     assert node.episodes == 3 and node.active
+
+
+def test_images_stamped_before_the_episode_are_ignored(context, executor):
+    plant = Plant(executor)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.episode(1, sec=3)
+    spin_until(executor, lambda: node.active)
+    for _ in range(2):                                  # stamps 1 and 2: the old scene
+        plant.send()
+    spin_for(executor, 0.3)
+    assert not plant.commands and node.frames == 0
+    stamp = plant.send()                                # stamp 3: the episode's first frame
+    command = plant.wait_command(1)
+    assert stamp == 3 and command.header.stamp.sec == 3
+    np.testing.assert_allclose([plant.targets[0].point.x, plant.targets[0].point.y,
+                                plant.targets[0].point.z],
+                               initial_target(plant.out.joints[0]), atol=1e-9)
 
 
 def test_bad_images_are_skipped_and_counted(context, executor):

@@ -83,9 +83,10 @@ def test_a_real_environment_run(tmp_path):
         obs, *_ , info = env.step(policy.act(obs, info))
 
 
-def test_resume_reproduces_an_uninterrupted_run(tmp_path):
+@pytest.mark.parametrize('env', ['toy', 'spr'])
+def test_resume_reproduces_an_uninterrupted_run(tmp_path, env):
     whole, parts = str(tmp_path / 'whole'), str(tmp_path / 'parts')
-    common = TOY + ['--curriculum', 'sdc', '--ckpt-every', '2', '--seed', '3']
+    common = TOY + ['--env', env, '--curriculum', 'sdc', '--ckpt-every', '2', '--seed', '3']
     assert main(common + ['--frames', '384', '--out', whole]) == 0
     assert main(common + ['--frames', '192', '--out', parts]) == 0
     assert main(common + ['--frames', '384', '--out', parts, '--resume']) == 0
@@ -102,7 +103,8 @@ def test_resume_reproduces_an_uninterrupted_run(tmp_path):
     assert [[r[k] for k in keep] for r in rows(whole)] == [[r[k] for k in keep] for r in rows(parts)]
 
 
-def test_sigterm_writes_a_checkpoint_and_exits_0(tmp_path):
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
+def test_sigterm_or_ctrl_c_writes_a_checkpoint_and_exits_0(tmp_path, signum):
     out = tmp_path / 'long'
     proc = subprocess.Popen([sys.executable, '-m', 'rlp_policy_pkg.train', *TOY, '--frames', '100000000',
                              '--ckpt-every', '1000', '--out', str(out)],
@@ -110,7 +112,7 @@ def test_sigterm_writes_a_checkpoint_and_exits_0(tmp_path):
     try:
         wait_for(lambda: (out / 'progress.csv').exists() and len(rows(out)) >= 1, 60, 'an iteration')
         assert not (out / 'checkpoint.pt').exists()
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signum)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

@@ -9,7 +9,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from rclpy_helpers import spin_until
@@ -17,7 +17,7 @@ from rclpy_helpers import spin_until
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 
 from rlp_sim_pkg import kinematics as K  # noqa: E402
-from rlp_sim_pkg.sim_node import SimNode  # noqa: E402
+from rlp_sim_pkg.sim_node import EPISODE_QOS, SimNode  # noqa: E402
 
 NAMES = ['pan_joint', 'tilt_joint']
 
@@ -31,7 +31,7 @@ def red(img):
 
 
 class Probe:
-    """The rest of the graph: commands in, images and joint states out, /rlp/start."""
+    """The rest of the graph: commands in, images, joint states and episodes out, /rlp/start."""
 
     def __init__(self, executor):
         self.node = Node('sim_probe', context=executor.context)
@@ -43,6 +43,8 @@ class Probe:
         self.node.create_subscription(JointState, '/joint_states', self.joints.append, 50)
         self.cmd = self.node.create_publisher(JointState, '/rlp/joint_command', 10)
         self.laser_pub = self.node.create_publisher(Bool, '/rlp/laser', 10)
+        self.episodes = []
+        self.node.create_subscription(Header, '/rlp/episode', self.episodes.append, EPISODE_QOS)
         self.start_client = self.node.create_client(Trigger, '/rlp/start')
 
     def command(self, positions, names=NAMES):
@@ -126,6 +128,34 @@ def test_start_with_a_seed_reproduces_the_first_image(sim):
     node.set_parameters([Parameter('seed', value=7)])
     assert 'seed 7' in probe.start().message
     assert np.array_equal(probe.fresh_images(), first)
+
+
+def stamp_ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def test_start_publishes_a_latched_episode_stamped_after_the_reset(sim):
+    node, probe = sim
+    assert probe.episodes == []                   # the scene at start-up is no episode
+    for number in (1, 2):
+        before = len(probe.images)
+        reply = probe.start()
+        assert reply.success and f'episode {number} started' in reply.message
+        spin_until(probe.executor, lambda: len(probe.episodes) == number)
+        episode = probe.episodes[-1]
+        assert episode.frame_id == str(number)
+        probe.fresh_images()
+        # every frame published after the call is stamped at or after the episode
+        after = [stamp_ns(m.header.stamp) for m in probe.images[before:]]
+        assert after[-1] >= stamp_ns(episode.stamp)
+        assert stamp_ns(probe.images[before - 1].header.stamp) < stamp_ns(episode.stamp)
+    # a node that joins now still hears the current episode
+    late = []
+    peer = Node('sim_late_joiner', context=probe.executor.context)
+    probe.executor.add_node(peer)
+    peer.create_subscription(Header, '/rlp/episode', late.append, EPISODE_QOS)
+    spin_until(probe.executor, lambda: late)
+    assert [m.frame_id for m in late] == ['2']
 
 
 def test_bad_commands_are_ignored_and_the_node_keeps_publishing(sim):

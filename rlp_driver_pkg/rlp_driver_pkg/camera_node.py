@@ -2,7 +2,9 @@
 
 `device` is a camera index (0), a device path (/dev/video0), a video file, or an image
 sequence in OpenCV's printf form (frames/%04d.png). Frames are resized to width x height
-and published as rgb8 at rate_hz with sensor-data QoS. A camera that vanishes is reopened
+and published as rgb8 at rate_hz with sensor-data QoS, stamped with the capture time (taken
+as the frame is read, before any conversion): perception_node compares it with the
+/rlp/episode stamp to tell frames of a new episode from older ones. A camera that vanishes is reopened
 every reopen_s; a file that ends is replayed when `loop` is true, else the node idles.
 """
 import sys
@@ -62,10 +64,11 @@ class CameraNode(Node):
         if self.cap is None and not self._open():
             return
         ok, frame = self.cap.read()
+        stamp = self.get_clock().now().to_msg()       # capture time
         if not ok or frame is None:
             self._lost()
             return
-        self._publish(frame)
+        self._publish(frame, stamp)
 
     def _open(self):
         now = self.get_clock().now().nanoseconds
@@ -91,14 +94,14 @@ class CameraNode(Node):
             self.get_logger().info(f'end of {self.device} after {self.frames} frames')
         # A looping file reopens on the next tick.
 
-    def _publish(self, frame):
+    def _publish(self, frame, stamp):
         if frame.ndim == 2:
             frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
         if frame.shape[1] != self.width or frame.shape[0] != self.height:
             frame = cv2.resize(frame, (self.width, self.height), interpolation=cv2.INTER_AREA)
         rgb = cv2.cvtColor(frame, cv2.COLOR_BGR2RGB)
         msg = Image()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp
         msg.header.frame_id = self.frame_id
         msg.height, msg.width = rgb.shape[:2]
         msg.encoding = 'rgb8'

@@ -4,6 +4,10 @@
     /rlp/laser (std_msgs/Bool)                  --> LASER         --> board
     /joint_states (sensor_msgs/JointState)      <-- TELEMETRY     <-- board
     /diagnostics (diagnostic_msgs/DiagnosticArray): link, versions, error counters, watchdog
+    /rlp/start (std_srvs/Trigger): starts a tracing episode; the driver has nothing to reset,
+        it publishes /rlp/episode (std_msgs/Header: stamp = now, frame_id = the episode
+        number 1, 2, ...; reliable, transient local, depth 1) for perception_node and
+        policy_node, which then use camera frames stamped at or after that stamp
 
 All serial work happens in one timer callback, without blocking: the link goes
 down -> connecting (HELLO sent, waiting for the reply) -> up, and back to down with a
@@ -19,14 +23,19 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
+from std_srvs.srv import Trigger
 
 from . import protocol as P
 from .commands import BadCommand, joint_targets
 from .serial_link import BoardLink, LinkError
 
 DOWN, CONNECTING, UP = 'down', 'connecting', 'up'
+# /rlp/episode: latched, so a node that joins late still learns the current episode.
+EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class ThrottledLog:
@@ -71,6 +80,9 @@ class DriverNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, '/rlp/joint_command', self.on_joint_command, 10)
         self.create_subscription(Bool, '/rlp/laser', self.on_laser, 10)
+        self.episode_pub = self.create_publisher(Header, '/rlp/episode', EPISODE_QOS)
+        self.create_service(Trigger, '/rlp/start', self.on_start)
+        self.episode = 0
         self.create_timer(1.0 / poll_hz, self.poll)
         self.create_timer(1.0, self.publish_diagnostics)
 
@@ -111,6 +123,16 @@ class DriverNode(Node):
         self.last_command = time.monotonic()
         if self._send(P.Laser(bool(msg.data))):
             self.laser_on = bool(msg.data)
+
+    def on_start(self, request, response):
+        # The real scene needs no reset; the stamp tells perception which frames are new.
+        self.episode += 1
+        self.episode_pub.publish(Header(stamp=self.get_clock().now().to_msg(),
+                                        frame_id=str(self.episode)))
+        response.success = True
+        response.message = f'episode {self.episode} started (board link {self.state})'
+        self.get_logger().info(response.message)
+        return response
 
     def _effective_limits(self):
         """Our limits, narrowed to what the board reported."""

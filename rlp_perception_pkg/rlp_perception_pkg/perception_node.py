@@ -8,8 +8,12 @@ remaining ratio out (DESIGN.md sections 2 and 5).
                        /prr/image, z its area in pixels; x, y NaN (z 0) when not seen
     /prr/reward        std_msgs/Float32: the SPR reward of the step
     /prr/remaining     std_msgs/Float32: remaining / initial pattern pixels (eq 25)
-    /rlp/start         std_srvs/Trigger: the next frame is the initial pattern of a new
-                       episode (so is the very first frame the node gets)
+    /rlp/episode       std_msgs/Header in (reliable, transient local), from sim_node or
+                       driver_node on /rlp/start: a new frame_id starts an episode, whose
+                       initial pattern is the first camera frame stamped at or after the
+                       episode's stamp; older frames show the old scene and are dropped
+                       silently. The very first frame the node gets, with no episode yet,
+                       starts one too (so a camera alone works).
 
 Image and PointStamped carry the camera frame's header. The first frame of an episode
 gives /prr/image, /prr/laser_pixel and /prr/remaining (1.0, or 0.0 if it shows no
@@ -25,10 +29,9 @@ import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
-from std_msgs.msg import Float32
-from std_srvs.srv import Trigger
+from std_msgs.msg import Float32, Header
 
 from . import image_msgs
 from .metrics import remaining_ratio
@@ -37,6 +40,9 @@ from .reward import SPRReward
 
 # Outputs are reliable, depth 10: they reach reliable and best-effort subscribers alike.
 OUTPUT_QOS = 10
+# /rlp/episode: latched, so a node that joins late still learns the current episode.
+EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class ThrottledLog:
@@ -64,7 +70,6 @@ class PerceptionNode(Node):
         super().__init__('perception_node', **kwargs)
         self.width = self.declare_parameter('image_width', 96).value
         self.height = self.declare_parameter('image_height', 96).value
-        start_service = self.declare_parameter('start_service', '/rlp/start').value
         log_period = self.declare_parameter('log_period_s', 2.0).value
         # Every PRR threshold is a parameter prr.<name>, e.g. prr.plane_gray_min.
         params = PRRParams(**{f.name: self.declare_parameter(f'prr.{f.name}', f.default).value
@@ -77,6 +82,8 @@ class PerceptionNode(Node):
         self.reward = SPRReward()
         self.episode_pending = True         # the first frame starts the first episode
         self.episodes = 0
+        self.episode_id = None              # frame_id of the latest /rlp/episode
+        self.episode_stamp_ns = None        # its stamp: frames before it are stale
         self.dropped = {}                   # reason -> count
         self.log = ThrottledLog(self.get_logger(), log_period)
 
@@ -86,15 +93,17 @@ class PerceptionNode(Node):
         self.remaining_pub = self.create_publisher(Float32, '/prr/remaining', OUTPUT_QOS)
         self.create_subscription(Image, '/camera/image_raw', self.on_image,
                                  qos_profile_sensor_data)
-        self.create_service(Trigger, start_service, self.on_start)
+        self.create_subscription(Header, '/rlp/episode', self.on_episode, EPISODE_QOS)
 
-    def on_start(self, request, response):
-        self.episode_pending = True
-        response.success = True
-        response.message = 'the next camera frame starts the episode'
-        return response
+    def on_episode(self, msg):
+        if msg.frame_id != self.episode_id:
+            self.episode_id = msg.frame_id
+            self.episode_stamp_ns = _ns(msg.stamp)
+            self.episode_pending = True
 
     def on_image(self, msg):
+        if self.episode_stamp_ns is not None and _ns(msg.header.stamp) < self.episode_stamp_ns:
+            return                          # taken before the episode: the old scene
         try:
             frame = image_msgs.resize(image_msgs.decode(msg), self.width, self.height)
         except image_msgs.BadImage as bad:
@@ -125,6 +134,10 @@ class PerceptionNode(Node):
         if reward is not None:
             self.reward_pub.publish(Float32(data=reward))
         self.remaining_pub.publish(Float32(data=float(remaining)))
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def main(args=None):

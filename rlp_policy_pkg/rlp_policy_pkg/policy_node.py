@@ -6,9 +6,10 @@
     /rlp/laser          std_msgs/Bool out: True only while an episode runs
     /policy/target      geometry_msgs/PointStamped out: the desired point x^d in rlp_base
     /policy/start       std_srvs/Trigger: start an episode now
-    /rlp/episode        std_msgs/UInt32 in (reliable, transient local): a new value starts an
-                        episode, so one publisher (the sim or the driver side, on /rlp/start)
-                        can start every node of the graph together
+    /rlp/episode        std_msgs/Header in (reliable, transient local): a new frame_id (the
+                        episode number) starts an episode, and images stamped before its
+                        stamp are ignored (they show the old scene), so one publisher
+                        (sim_node or driver_node, on /rlp/start) starts the whole graph
 
 An episode: the policy's memory is cleared; on the first image, x^d_0 is put on the current
 beam 0.8 m out (as in training); every image then gives one action, x^d += eta * clip(d),
@@ -31,7 +32,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Bool, UInt32
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from rlp_sim_pkg import kinematics as K
@@ -71,13 +72,14 @@ class PolicyNode(Node):
         self._held = None            # an episode's first image, waiting for its joints
         self.dropped = collections.Counter()     # reason -> images skipped
         self._last_episode_id = None
+        self._episode_stamp = None   # ns; images stamped before it are from the old scene
 
         self.command_pub = self.create_publisher(JointState, '/rlp/joint_command', 10)
         self.laser_pub = self.create_publisher(Bool, '/rlp/laser', 10)
         self.target_pub = self.create_publisher(PointStamped, '/policy/target', 10)
         self.create_subscription(Image, '/prr/image', self.on_image, 10)
         self.create_subscription(JointState, '/joint_states', self.on_joint_states, 10)
-        self.create_subscription(UInt32, '/rlp/episode', self.on_episode, EPISODE_QOS)
+        self.create_subscription(Header, '/rlp/episode', self.on_episode, EPISODE_QOS)
         self.create_service(Trigger, '/policy/start', self.on_start)
         self.laser_pub.publish(Bool(data=False))        # safe default: off until an episode
         self.get_logger().info(f'policy_node: {self.policy.name} policy on {device}; '
@@ -100,8 +102,9 @@ class PolicyNode(Node):
         return response
 
     def on_episode(self, msg):
-        if msg.data != self._last_episode_id:
-            self._last_episode_id = msg.data
+        if msg.frame_id != self._last_episode_id:
+            self._last_episode_id = msg.frame_id
+            self._episode_stamp = _ns(msg.stamp)
             self.start_episode()
 
     def on_joint_states(self, msg):
@@ -119,6 +122,8 @@ class PolicyNode(Node):
     def on_image(self, msg):
         if not self.active:
             return
+        if self._episode_stamp is not None and _ns(msg.header.stamp) < self._episode_stamp:
+            return                    # taken before the episode began
         reason = _bad_image(msg)
         if reason:
             self.dropped[reason.split(':')[0]] += 1

@@ -86,7 +86,7 @@ class RolloutCollector:
         }
         chunk_state = [[] for _ in range(4)]    # actor h, c, critic h, c at each chunk start
         stats = {'r': [], 'l': [], 'remaining_prr': [], 'remaining_gt': [], 'tau': [],
-                 'tau_chosen': []}
+                 'tau_chosen': [], 'tau_frames': []}
         for t in range(steps):
             if should_stop is not None and t % check_every == 0 and should_stop():
                 return None
@@ -106,6 +106,8 @@ class RolloutCollector:
             tau_steps = self.mask[:, 3] > 0
             if tau_steps.any():
                 stats['tau_chosen'] += torch.sigmoid(action[tau_steps, 3]).tolist()
+            if 'tau' in self.info:                   # the level each frame is played at
+                stats['tau_frames'] += np.asarray(self.info['tau'])[~tau_steps.cpu().numpy()].tolist()
             action_np = action.cpu().numpy().astype(np.float32)
             t1 = time.perf_counter()
             obs, reward, terminated, truncated, info = self.env.step(action_np)
@@ -115,7 +117,7 @@ class RolloutCollector:
             buf['rewards'][t] = torch.as_tensor(np.asarray(reward, np.float32), device=dev)
             buf['dones'][t] = torch.as_tensor(done, device=dev)
             if cfg.bootstrap_truncated and (truncated & ~terminated).any():
-                buf['boot_q'][t] = self._final_q(truncated & ~terminated, action, info)
+                buf['boot_q'][t] = self._final_q(truncated & ~terminated, info)
             self._record_episodes(info, stats)
             self._set_current(obs, info)
             self.starts = torch.as_tensor(done, device=dev)
@@ -129,7 +131,7 @@ class RolloutCollector:
         buf['state0'] = tuple(torch.stack(s) for s in chunk_state)   # (C, layers, E, H)
         return buf, stats
 
-    def _final_q(self, which, action, info):
+    def _final_q(self, which, info):
         """Q(final obs, a ~ pi) for envs in `which`, continuing their pre-reset state."""
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)

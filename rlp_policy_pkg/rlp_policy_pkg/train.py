@@ -43,7 +43,8 @@ from .networks import Agent
 from .rollout import RolloutCollector
 
 COLUMNS = ('iteration', 'frames', 'wall_time', 'fps', 'episodes', 'episode_reward',
-           'episode_length', 'remaining', 'remaining_prr', 'remaining_gt', 'tau', 'episode_tau',
+           'episode_length', 'remaining', 'remaining_prr', 'remaining_gt', 'tau', 'tau_chosen',
+           'episode_tau',
            'policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
            'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time')
 
@@ -70,8 +71,9 @@ class Trainer:
     def __init__(self, cfg: Config, comm: Comm = None, device='cpu', env=None, env_kind='spr',
                  patterns=None, stop=None, threads=None):
         self.cfg, self.comm, self.device = cfg, comm or Comm.single(), torch.device(device)
-        # Rollout inference runs batches of a few frames: one thread does it best (more threads
-        # only add synchronisation); the update's large matrices use `threads` (None: unchanged).
+        # threads=None leaves torch's thread count alone. Given a count, rollouts run on one
+        # thread (inference on a few frames gains nothing from more, only waits) and the update
+        # on `threads`.
         self.update_threads = threads
         cfg.validate(self.comm.world)
         torch.manual_seed(cfg.seed)                  # same initial networks everywhere
@@ -136,13 +138,15 @@ class Trainer:
         merged = {k: [v for s in all_stats for v in s[k]] for k in stats}
         self.episodes += len(merged['r'])
         gt, prr = _mean(merged['remaining_gt']), _mean(merged['remaining_prr'])
-        chosen = _mean(merged['tau_chosen'])
+        # tau: the fixed curriculum's level, or under SDC the mean level the frames were played at
+        played = _mean(merged['tau_frames'])
         metrics.update(
             iteration=self.iteration, frames=self.frames, wall_time=self.wall_time,
             fps=cfg.rollout_frames / (t_end - t_start), episodes=self.episodes,
             episode_reward=_mean(merged['r']), episode_length=_mean(merged['l']),
             remaining=gt if not math.isnan(gt) else prr, remaining_prr=prr, remaining_gt=gt,
-            tau=tau if tau is not None else chosen, episode_tau=_mean(merged['tau']),
+            tau=tau if tau is not None else played, tau_chosen=_mean(merged['tau_chosen']),
+            episode_tau=_mean(merged['tau']),
             action_std=float(self.agent.log_std.detach()[:3].exp().mean()),
             env_time=self.collector.env_time, inference_time=self.collector.infer_time,
             update_time=t_updated - t_update,
@@ -184,7 +188,7 @@ class Trainer:
             ckpt_io.save(path, payload)
 
     def load(self, ckpt, path='checkpoint'):
-        """Restores a payload from checkpoint.load() (root's copy, broadcast to the workers)."""
+        """Restores a payload from checkpoint.load(); every worker reads the same file."""
         ckpt_io.check_state_dict(path, ckpt['model'], self.agent.state_dict())
         if ckpt.get('world', 1) != self.comm.world:
             raise ckpt_io.CheckpointError(
@@ -340,8 +344,12 @@ def launch_workers(argv, workers):
                 proc.send_signal(signum)
     signal.signal(signal.SIGTERM, forward)
     signal.signal(signal.SIGINT, forward)
-    codes = [proc.wait() for proc in procs]
-    return max(codes, key=abs)
+    # A worker that fails leaves the others waiting in a collective: stop them too.
+    while any(proc.poll() is None for proc in procs):
+        if any(proc.poll() not in (None, 0) for proc in procs):
+            forward(signal.SIGKILL, None)
+        time.sleep(0.2)
+    return max((proc.returncode for proc in procs), key=abs)
 
 
 def main(argv=None):

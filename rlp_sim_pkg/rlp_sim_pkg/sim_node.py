@@ -4,7 +4,10 @@ Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame
 /rlp/joint_command (JointState: names + positions, clamped to the joint limits) and
 /rlp/laser (Bool); /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with
 the current parameters and the `seed` parameter if it was set since the last start, else
-the previous episode's seed + 1.
+the previous episode's seed + 1. After the reset it publishes /rlp/episode
+(std_msgs/Header: stamp = now, frame_id = the episode number 1, 2, ...; reliable,
+transient local, depth 1), which starts the episode in perception_node and policy_node:
+every camera frame stamped at or after it shows the new scene.
 
 Parameters: pattern (name, superformula:... or PNG path), tau [0, 1], seed (>= 0),
 rate (frames per wall-clock second; each frame is 1/20 s of simulated time, so 20 is real
@@ -19,9 +22,9 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from . import kinematics as K
@@ -29,6 +32,9 @@ from . import patterns as P
 from .world import RENDERERS, World
 
 MAX_IMAGE_SIDE = 1024
+# /rlp/episode: latched, so a node that joins late still learns the current episode.
+EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def check_parameter(name, value):
@@ -76,9 +82,11 @@ class SimNode(Node):
         self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
         self.create_subscription(JointState, '/rlp/joint_command', self._on_command, 10)
         self.create_subscription(Bool, '/rlp/laser', self._on_laser, 10)
+        self.episode_pub = self.create_publisher(Header, '/rlp/episode', EPISODE_QOS)
         self.create_service(Trigger, '/rlp/start', self._on_start)
 
         self.world = None
+        self.episode = 0            # /rlp/start calls so far; the scene at start-up is episode 0
         self._new_episode()
         self.timer = self.create_timer(1.0 / self.get_parameter('rate').value, self._tick)
         self.get_logger().info(
@@ -108,9 +116,13 @@ class SimNode(Node):
 
     def _on_start(self, request, response):
         par = self._new_episode()
+        self.episode += 1
+        # Stamped after the reset: every frame stamped from now on shows the new scene.
+        self.episode_pub.publish(Header(stamp=self.get_clock().now().to_msg(),
+                                        frame_id=str(self.episode)))
         response.success = True
-        response.message = (f'episode started: seed {self._episode_seed}, tau {par["tau"]:g}, '
-                            f'pattern {par["pattern"]}')
+        response.message = (f'episode {self.episode} started: seed {self._episode_seed}, '
+                            f'tau {par["tau"]:g}, pattern {par["pattern"]}')
         self.get_logger().info(response.message)
         return response
 

@@ -1,0 +1,48 @@
+"""The simulated tracing graph: sim_node -> perception_node -> policy_node -> sim_node.
+
+    ros2 launch rlp_sim_pkg sim.launch.py pattern:=lemniscate tau:=1.0 policy:=servo
+    ros2 service call /rlp/start std_srvs/srv/Trigger     # start a tracing episode
+
+policy:= and model:= left empty keep policy_node's defaults (the shipped model when there
+is one, else the servo baseline). This file only names executables: rlp_sim_pkg gains no
+dependency on the perception or policy packages (which depend on it).
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+
+def policy_node(context):
+    # Only what the user gave: an empty argument means "the node's own default".
+    params = {name: LaunchConfiguration(name).perform(context) for name in ('policy', 'model')}
+    params = {name: value for name, value in params.items() if value}
+    return [Node(package='rlp_policy_pkg', executable='policy_node', name='policy_node',
+                 parameters=[params], output='screen')]
+
+
+def generate_launch_description():
+    def arg(name, default, description):
+        return DeclareLaunchArgument(name, default_value=default, description=description)
+
+    return LaunchDescription([
+        arg('pattern', 'circle', 'pattern name, superformula:m=..,n1=.. or a PNG path'),
+        arg('tau', '0.0', 'randomization level in [0, 1]'),
+        arg('seed', '0', 'seed of the first episode (then +1 per episode)'),
+        arg('renderer', 'pybullet', 'pybullet | fast'),
+        arg('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
+        arg('policy', '', "rl | servo (empty: 'rl' when a model ships, else 'servo')"),
+        arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
+        Node(package='rlp_sim_pkg', executable='sim_node', name='sim_node', output='screen',
+             parameters=[{
+                 'pattern': ParameterValue(LaunchConfiguration('pattern'), value_type=str),
+                 'tau': ParameterValue(LaunchConfiguration('tau'), value_type=float),
+                 'seed': ParameterValue(LaunchConfiguration('seed'), value_type=int),
+                 'renderer': ParameterValue(LaunchConfiguration('renderer'), value_type=str),
+                 'rate': ParameterValue(LaunchConfiguration('rate'), value_type=float),
+             }]),
+        Node(package='rlp_perception_pkg', executable='perception_node',
+             name='perception_node', output='screen'),
+        OpaqueFunction(function=policy_node),
+    ])
