@@ -22,7 +22,7 @@ def policy_node(context):
     params = {name: LaunchConfiguration(name).perform(context) for name in ('policy', 'model')}
     params = {name: value for name, value in params.items() if value}
     return [Node(package='rlp_policy_pkg', executable='policy_node', name='policy_node',
-                 parameters=[params], output='screen')]
+                 parameters=[params] if params else [], output='screen')]
 
 
 def generate_launch_description():

@@ -43,15 +43,15 @@ from std_srvs.srv import Trigger
 
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
 from rlp_perception_pkg.prr import PRR
-from rlp_sim_pkg.patterns import LEARNED
+from rlp_sim_pkg.patterns import LEARNED, UNLEARNED, resolve
 
 from . import evaluation_figures as figs
-from .evaluate import parse_patterns
 
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GRAPH_NODES = ('sim_node', 'perception_node', 'policy_node')
 START_TIMEOUT_S = 90.0          # pybullet and torch take a while to import on a slow machine
+FRAMES = 256                    # policy_node's episode (its episode_frames)
 AFTER_FRAMES = 3                # frames after the episode's end, so the last outputs are in
 
 
@@ -66,8 +66,10 @@ def build_parser():
                    help="default: 'rl' when a model ships with rlp_policy_pkg, else 'servo'")
     p.add_argument('--model', default='', help='checkpoint for --policy rl')
     p.add_argument('--seed', type=int, default=0, help='seed of the first episode (then +1)')
-    p.add_argument('--frames', type=int, default=256, help="the policy's episode length")
-    p.add_argument('--rate', type=float, default=20.0, help='sim frames per second (20 = real time)')
+    # Twice real time: a command still reaches sim_node well before its next frame (p99 8 ms,
+    # bench/graph_latency.py), so the loop is the one at 20 Hz; late commands are counted.
+    p.add_argument('--rate', type=float, default=40.0,
+                   help='sim frames per wall-clock second (default 40; 20 = real time)')
     p.add_argument('--renderer', default='pybullet', choices=('pybullet', 'fast'))
     p.add_argument('--out', default='out', help='output directory (default out/)')
     return p
@@ -86,11 +88,15 @@ class Recorder(Node):
         self.pixels = {}            # stamp ns -> (x, y, area)
         self.joints = []            # (stamp ns, pan, tilt, pan velocity, tilt velocity)
         self.remaining = None       # the latest /prr/remaining
+        self.commands = 0           # /rlp/joint_command received
+        self.late_commands = 0      # ... more than one frame after their frame's stamp
+        self.frame_ns = None        # one frame period, set by Demo
         self.episode = None         # the latest /rlp/episode
         self.create_subscription(Image, '/prr/image', self.on_image, 50)
         self.create_subscription(PointStamped, '/prr/laser_pixel', self.on_pixel, 50)
         self.create_subscription(Float32, '/prr/remaining', self.on_remaining, 50)
         self.create_subscription(JointState, '/joint_states', self.on_joints, 50)
+        self.create_subscription(JointState, '/rlp/joint_command', self.on_command, 50)
         self.create_subscription(Header, '/rlp/episode', self.on_episode, EPISODE_QOS)
         self.start_client = self.create_client(Trigger, '/rlp/start')
         self.param_client = self.create_client(SetParameters, '/sim_node/set_parameters')
@@ -118,6 +124,12 @@ class Recorder(Node):
     def on_episode(self, msg):
         self.episode = msg
 
+    def on_command(self, msg):
+        # A command later than a frame is applied a frame late: the loop would differ from 20 Hz.
+        self.commands += 1
+        if self.frame_ns and time.time_ns() - stamp_ns(msg.header.stamp) > self.frame_ns:
+            self.late_commands += 1
+
     def forget_before(self, ns):
         """Drop what came before `ns`: memory stays flat over many episodes."""
         self.images = [(t, im) for t, im in self.images if t >= ns]
@@ -129,6 +141,9 @@ class Demo:
 
     def __init__(self, args, executor, node):
         self.args, self.executor, self.node = args, executor, node
+        self.last_episode_id = None
+        self.policy_name = args.policy or 'default'
+        node.frame_ns = int(1e9 / args.rate)
 
     def spin_until(self, predicate, timeout, what):
         deadline = time.monotonic() + timeout
@@ -144,10 +159,15 @@ class Demo:
         return future.result()
 
     def wait_for_graph(self, launch):
+        log = os.path.join(self.args.out, 'launch.log')
+
         def up():
             if launch.poll() is not None:
-                raise RuntimeError(f'the launch exited with code {launch.returncode}; '
-                                   f'see {self.args.out}/launch.log')
+                raise RuntimeError(f'the launch exited with code {launch.returncode}; see {log}')
+            with open(log) as f:            # a node that fails at start-up says why there
+                died = [line for line in f if 'process has died' in line or ': error: ' in line]
+            if died:
+                raise RuntimeError(f'a node failed to start: {died[0].strip()} (see {log})')
             names = {name for name, _ in self.node.get_node_names_and_namespaces()}
             return names.issuperset(GRAPH_NODES) and self.node.images \
                 and self.node.start_client.service_is_ready() \
@@ -173,10 +193,10 @@ class Demo:
         self.last_episode_id = node.episode.frame_id
         start = stamp_ns(node.episode.stamp)
         node.forget_before(start)
-        wanted = a.frames + AFTER_FRAMES
+        wanted = FRAMES + AFTER_FRAMES
         self.spin_until(lambda: len(node.images) >= wanted, 3.0 * wanted / a.rate + 20.0,
                         f'{wanted} /prr/image frames')
-        frames = node.images[:a.frames]
+        frames = node.images[:FRAMES]
         end = frames[-1][0]
         return self.measure(number, pattern, seed, start, frames, end)
 
@@ -211,11 +231,23 @@ class Demo:
         return ep
 
 
+def parse_patterns(spec):
+    """'learned', 'unlearned', 'all' or comma-separated names (each checked)."""
+    groups = {'learned': list(LEARNED), 'unlearned': list(UNLEARNED),
+              'all': list(LEARNED) + list(UNLEARNED)}
+    if spec in groups:
+        return groups[spec]
+    names = [name.strip() for name in spec.split(',') if name.strip()]
+    for name in names:
+        resolve(name)               # ValueError names the bad one
+    return names
+
+
 def _slug(pattern):
     return ''.join(c if c.isalnum() else '_' for c in os.path.basename(pattern))[:40]
 
 
-def write_summary(episodes, args, policy_name, wall_s):
+def write_summary(episodes, args, policy_name, wall_s, late=(0, 0)):
     with open(os.path.join(args.out, 'summary.csv'), 'w', newline='') as f:
         w = csv.writer(f)
         w.writerow(['episode', 'pattern', 'tau', 'seed', 'policy', 'frames', 'remaining',
@@ -224,9 +256,11 @@ def write_summary(episodes, args, policy_name, wall_s):
             w.writerow([e.number, e.pattern, e.tau, e.seed, policy_name, e.frames,
                         f'{e.remaining:.4f}', f'{e.hausdorff:.2f}', len(e.path),
                         os.path.basename(e.png), os.path.basename(e.csv)])
-    lines = [f'# Demo: {len(episodes)} episodes, {policy_name} policy, tau {args.tau:g}', '',
-             f'{args.frames} frames an episode at {args.rate:g} frames/s, '
-             f'{args.renderer} renderer; wall time {wall_s:.0f} s.', '',
+    n = len(episodes)
+    lines = [f'# Demo: {n} episode{"s" * (n != 1)}, {policy_name} policy, tau {args.tau:g}', '',
+             f'{FRAMES} frames an episode at {args.rate:g} frames/s, '
+             f'{args.renderer} renderer; wall time {wall_s:.0f} s; {late[0]} of {late[1]} '
+             'joint commands arrived later than one frame.', '',
              '| episode | pattern | seed | remaining λ | Hausdorff (px) |',
              '|---|---|---|---|---|']
     for e in episodes:
@@ -279,7 +313,7 @@ def stop(launch, timeout=20.0):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
-        patterns = list(LEARNED) if args.pattern == 'learned' else parse_patterns(args.pattern)
+        patterns = parse_patterns(args.pattern)
     except ValueError as e:
         print(f'demo: {e}', file=sys.stderr)
         return 2
@@ -287,10 +321,10 @@ def main(argv=None):
     jobs = [(k + 1, patterns[k % len(patterns)], args.seed + k) for k in range(count)]
     os.makedirs(args.out, exist_ok=True)
     t0 = time.monotonic()
-    print(f'demo: {count} episodes of {args.frames} frames at tau {args.tau:g}; '
+    print(f'demo: {count} episodes of {FRAMES} frames at tau {args.tau:g}; '
           f'starting the simulated graph (log: {args.out}/launch.log)', flush=True)
 
-    episodes, code, demo = [], 0, None
+    episodes, code = [], 0
     with open(os.path.join(args.out, 'launch.log'), 'w') as log:
         launch = launch_graph(args, log)
         try:
@@ -299,9 +333,8 @@ def main(argv=None):
                 executor = SingleThreadedExecutor()
                 executor.add_node(node)
                 demo = Demo(args, executor, node)
-                demo.last_episode_id = None
                 demo.wait_for_graph(launch)
-                demo.policy_name = args.policy or _policy_from_log(args.out)
+                demo.policy_name = _policy_from_log(args.out) or demo.policy_name
                 print(f'demo: graph up after {time.monotonic() - t0:.0f} s '
                       f'({demo.policy_name} policy)', flush=True)
                 for number, pattern, seed in jobs:
@@ -323,7 +356,8 @@ def main(argv=None):
             stop(launch)
     wall = time.monotonic() - t0
     if episodes:
-        print(write_summary(episodes, args, getattr(demo, 'policy_name', args.policy or 'default'), wall))
+        late = (demo.node.late_commands, demo.node.commands)
+        print(write_summary(episodes, args, demo.policy_name, wall, late))
         print(f'demo: wrote {len(episodes)} figures and trajectories, summary.md and '
               f'summary.csv to {args.out}/ in {wall:.0f} s', flush=True)
     return code
@@ -338,7 +372,7 @@ def _policy_from_log(out):
                     return line.split('policy_node: ')[-1].split(' policy on ')[0]
     except OSError:
         pass
-    return 'default'
+    return None
 
 
 if __name__ == '__main__':

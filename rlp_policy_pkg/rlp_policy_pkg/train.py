@@ -85,6 +85,8 @@ class Trainer:
         self.curriculum = Curriculum(cfg.curriculum, cfg.total_frames)
         self.env = env if env is not None else make_env(env_kind, cfg, cfg.envs_per_worker,
                                                         self.curriculum, patterns)
+        if self.env.num_envs != cfg.envs_per_worker:
+            raise ValueError(f'the env has {self.env.num_envs} envs, the config {cfg.envs_per_worker}')
         self.collector = RolloutCollector(self.env, self.agent, cfg, self.device)
         self.iteration, self.frames, self.episodes, self.wall_time = 0, 0, 0, 0.0
         self.restart_pending = True

@@ -1,0 +1,30 @@
+"""End to end, the demo as `make demo` runs it (one short episode): it brings the simulated
+graph up as processes, writes its figures, trajectories and summary, stops every process it
+started and exits 0. The ros2_process fixture stops anything left whatever happens.
+"""
+import csv
+
+from test_cli_support import wait_gone
+
+
+def test_demo_writes_its_outputs_and_leaves_no_process(ros2_process, tmp_path):
+    out = tmp_path / 'out'
+    demo = ros2_process('run', 'rlp_policy_pkg', 'demo', '--pattern', 'circle', '--tau', '0',
+                        '--episodes', '1', '--policy', 'servo', '--renderer', 'fast',
+                        '--out', str(out))
+    demo.wait_for_line(r'^demo: graph up after', timeout=60)
+    started = demo.descendants()              # ros2 launch and the three nodes
+    assert len(started) >= 4, demo.output
+    demo.wait_for_line(r'^\[ 1/1\] \(a\) circle .* remaining ', timeout=40)
+    assert demo.wait(timeout=40) == 0, demo.output
+    wait_gone(started, timeout=10)
+
+    with open(out / 'summary.csv', newline='') as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1 and rows[0]['pattern'] == 'circle' and rows[0]['frames'] == '256'
+    assert float(rows[0]['remaining']) < 0.3 and float(rows[0]['hausdorff_px']) < 20
+    with open(out / rows[0]['trajectory'], newline='') as f:
+        trajectory = list(csv.DictReader(f))
+    assert 250 <= len(trajectory) <= 260 and 'pan_rad' in trajectory[0]
+    assert (out / rows[0]['figure']).stat().st_size > 1000
+    assert '| (a) circle |' in (out / 'summary.md').read_text()
