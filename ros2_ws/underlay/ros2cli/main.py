@@ -19,6 +19,11 @@ COMMANDS = {
     'node': ('Various node related sub-commands', {
         'list': ('node', 'Output a list of available nodes'),
     }),
+    'param': ('Various param related sub-commands', {
+        'get': ('param:Get', 'Get parameter'),
+        'list': ('param:List', 'Output a list of available parameters'),
+        'set': ('param:Set', 'Set parameter'),
+    }),
     'pkg': ('Various package related sub-commands', {
         'executables': ('pkg:Executables', 'Output a list of package specific executables'),
         'list': ('pkg:List', 'Output a list of available packages'),
