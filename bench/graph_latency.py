@@ -79,6 +79,13 @@ def stats(ms):
             'mean_ms': float(ms.mean())}
 
 
+def slowest(arrivals, count=10):
+    """The slowest commands as (frame of its episode, ms): shows where a tail comes from."""
+    ordered = sorted(arrivals.items())
+    ms = [((t - stamp) / 1e6, k % FRAMES) for k, (stamp, t) in enumerate(ordered)]
+    return [{'frame': frame, 'ms': round(v, 3)} for v, frame in sorted(ms, reverse=True)[:count]]
+
+
 def node_processes(launch):
     found = {}
     for p in psutil.Process(launch.pid).children(recursive=True):
@@ -143,6 +150,7 @@ def main():
         'goal_p99_ms': GOAL_P99_MS, 'cores': len(os.sched_getaffinity(0)),
         'commands_within_one_frame': float(np.mean(latencies_ms(meter.arrivals['command'])
                                                    < period_ms)),
+        'slowest_commands': slowest(meter.arrivals['command']),
     }, f'{command["p99_ms"]:.2f}', 'ms p99',
         f'camera frame -> joint command over 4 processes at {args.rate:g} Hz, '
         f'{command["count"]} frames; p50 {command["p50_ms"]:.2f} ms; goal p99 < {GOAL_P99_MS:g} ms; '

@@ -11,6 +11,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
     ],
     include_package_data=True,
+    package_data={package_name: ['models/*.pt', 'models/*.json']},
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='RLP tracer maintainers',
@@ -24,6 +25,7 @@ setup(
             'policy_node = rlp_policy_pkg.policy_node:main',
             'train = rlp_policy_pkg.train:main',
             'demo = rlp_policy_pkg.demo:main',
+            'imitate = rlp_policy_pkg.imitation:main',
         ],
     },
 )

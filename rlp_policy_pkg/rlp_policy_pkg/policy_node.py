@@ -58,6 +58,9 @@ class PolicyNode(Node):
             raise ValueError(f"policy must be 'rl' or 'servo', got {policy!r}")
         if device not in ('cpu', 'cuda') and not str(device).startswith('cuda:'):
             raise ValueError(f"device must be 'cpu' or 'cuda', got {device!r}")
+        if policy == 'rl':
+            import torch
+            torch.set_num_threads(1)   # batch-1 inference: a second thread only adds jitter
         # ValueError (one line) when the model is missing or does not load
         self.policy = load_policy('servo' if policy == 'servo' else (model or 'rl'),
                                   device, bool(deterministic))

@@ -321,7 +321,7 @@ class Node:
         return sorted((name, sorted(types)) for name, types in found.items())
 
     def get_node_names(self):
-        return [name for _, name in self.get_node_names_and_namespaces()]
+        return [name for name, _ in self.get_node_names_and_namespaces()]
 
     def get_node_names_and_namespaces(self):
         return sorted({(name, ns) for ns, name, _, _ in self._context._graph.nodes()})
