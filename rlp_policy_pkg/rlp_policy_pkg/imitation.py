@@ -46,7 +46,7 @@ from rlp_sim_pkg.patterns import LEARNED
 from . import checkpoint as ckpt_io
 from .actions import ACTION_CLIP
 from .config import recipe
-from .networks import Agent
+from .networks import Agent, layer_init
 from .servo import Servo
 from .vector_env import SPRVectorEnv
 
@@ -106,7 +106,8 @@ class Dataset:
         return sum(b.frames for b in self.blocks)
 
 
-def collect(env, servo, steps, rng, policy=None, beta=1.0, tau_target=0.9):
+def collect(env, servo, steps, rng, policy=None, beta=1.0, tau_target=0.9, p0=0.25, p1=0.25,
+            reset_options=None):
     """Run env for `steps` steps; behaviour beta * servo + (1 - beta) * policy; label = servo.
 
     `env` is an SPRVectorEnv in tau_mode 'policy'; it is reset here (fresh episodes, its
@@ -114,7 +115,7 @@ def collect(env, servo, steps, rng, policy=None, beta=1.0, tau_target=0.9):
     ground-truth remaining ratios of the episodes that ended.
     """
     n = env.num_envs
-    obs, info = env.reset()
+    obs, info = env.reset(options=reset_options)
     servo.reset(n)
     if policy is not None:
         policy.reset(n)
@@ -139,7 +140,7 @@ def collect(env, servo, steps, rng, policy=None, beta=1.0, tau_target=0.9):
                 if not own[i] and tr.last_u is not None:
                     tr.last_u = act[i, 1:3].astype(np.float64)   # Broyden sees the executed move
         ts = info['tau_step']
-        act[ts, 3] = draw_tau_logits(rng, int(ts.sum()))
+        act[ts, 3] = draw_tau_logits(rng, int(ts.sum()), p0, p1)
         label[ts] = 0.0
         label[ts, 3] = tau_label
         target[t] = label
@@ -187,14 +188,14 @@ def train_block(agent, opt, block, seq_len, max_grad_norm=1.0, device='cpu', env
 
 
 def train_updates(agent, opt, dataset, updates, seq_len, rng, streams=32, device='cpu',
-                  deadline=None):
+                  deadline=None, max_grad_norm=1.0):
     """About `updates` optimizer steps over random blocks / env groups of the data set."""
     losses, done, frames = [], 0, 0
     while done < updates and dataset.blocks:
         block = dataset.blocks[int(rng.integers(len(dataset.blocks)))]
         n = block.obs.shape[1]
         lo = int(rng.integers(0, max(1, n - streams + 1)))
-        got = train_block(agent, opt, block, seq_len, device=device,
+        got = train_block(agent, opt, block, seq_len, max_grad_norm, device=device,
                           env_slice=slice(lo, lo + streams))
         losses += got
         done += len(got)
@@ -260,6 +261,13 @@ def build_parser():
     p.add_argument('--lr', type=float, default=7e-4)
     p.add_argument('--hidden', type=int, default=128)
     p.add_argument('--tau-target', type=float, default=0.9, help='SDC level the policy asks for')
+    p.add_argument('--p0', type=float, default=0.25, help='share of collected episodes at tau = 0')
+    p.add_argument('--p1', type=float, default=0.25, help='share at tau = 1 (the rest: uniform)')
+    p.add_argument('--fixed-patterns', action='store_true',
+                   help='every block: env i starts with learned pattern i (num-envs = 15)')
+    p.add_argument('--head-gain', type=float, default=0.0,
+                   help='re-initialize the mean head with this orthogonal gain (0: keep 0.01)')
+    p.add_argument('--grad-clip', type=float, default=1.0, help='gradient norm clip, 0: none')
     p.add_argument('--max-dataset-frames', type=int, default=130_000)
     p.add_argument('--eval-episodes', type=int, default=2, help='held-out episodes per pattern')
     p.add_argument('--seed', type=int, default=0)
@@ -278,6 +286,8 @@ def main(argv=None):
     torch.manual_seed(args.seed)
     cfg = sdc_config(args.hidden, args.seed)
     agent = Agent(cfg)
+    if args.head_gain:              # PPO's 0.01 head gain starves the CNN of gradient in BC
+        layer_init(agent.mu_head, args.head_gain)
     opt = torch.optim.Adam(agent.actor_parameters(), lr=args.lr)
     counters = {'round': -1, 'frames': 0, 'updates': 0, 'sample_frames': 0, 'wall_time': 0.0}
     best = math.inf
@@ -305,6 +315,9 @@ def main(argv=None):
                        seed=args.seed * 1000 + counters['round'] + 1)
     servo = Servo()
     data = Dataset(args.max_dataset_frames)
+    reset_opts = None
+    if args.fixed_patterns:
+        reset_opts = {'patterns': [LEARNED[i % len(LEARNED)] for i in range(args.num_envs)]}
     # a resumed run rebuilds its data set: servo blocks, and (for DAgger rounds) policy blocks
     first_round = counters['round'] + 1
     for r in range(first_round, args.rounds + 1):
@@ -316,20 +329,23 @@ def main(argv=None):
         ended = []
         t0 = time.time()
         for _ in range(nblocks):
-            blk, st = collect(env, servo, args.steps, rng, policy, beta, args.tau_target)
+            blk, st = collect(env, servo, args.steps, rng, policy, beta, args.tau_target,
+                              args.p0, args.p1, reset_opts)
             data.add(blk)
             ended += st['remaining_gt']
             counters['frames'] += blk.frames
         if r == first_round and r > 0:          # resumed: add servo data as in round 0
             for _ in range(args.blocks0 - 1):
-                blk, _ = collect(env, servo, args.steps, rng, None, 1.0, args.tau_target)
+                blk, _ = collect(env, servo, args.steps, rng, None, 1.0, args.tau_target,
+                                 args.p0, args.p1, reset_opts)
                 data.add(blk)
         agent.train()
         t1 = time.time()
         for g in opt.param_groups:
             g['lr'] = args.lr if r < 3 else args.lr * 0.5
         losses, done, seen = train_updates(agent, opt, data, args.updates0 if r == 0 else args.updates,
-                                     args.seq_len, rng, args.streams, deadline=deadline)
+                                     args.seq_len, rng, args.streams, deadline=deadline,
+                                     max_grad_norm=args.grad_clip)
         counters['updates'] += done
         counters['sample_frames'] += seen
         t2 = time.time()
