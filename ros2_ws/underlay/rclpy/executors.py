@@ -110,7 +110,8 @@ class Executor:
             self.spin_once()
 
     def spin_until_future_complete(self, future, timeout_sec=None):
-        future._set_executor(self) if future._executor is None else None
+        if future._executor is None:
+            future._set_executor(self)
         future.add_done_callback(lambda _: self._wake())
         if timeout_sec is None or timeout_sec < 0:
             while self._context.ok() and not future.done() and not self._is_shutdown:
@@ -163,14 +164,15 @@ class Executor:
             raise
 
     def _collect_ready_unguarded(self, deadline_ns):
+        nodes = self.get_nodes()
+        self._ensure_waitset(nodes)
+        # Reset the wake-up guard before looking at tasks and timers: a wake-up that comes
+        # after this point makes the wait below return at once, so none is lost.
+        self._wake_guard.set(False)
         with self._tasks_lock:
             self._tasks = [t for t in self._tasks if not t.done()]
             tasks = [t for t in self._tasks if not t.executing()]
-        nodes = self.get_nodes()
-        self._ensure_waitset(nodes)
-        timeout = _SLICE_NS
-        if tasks:
-            timeout = 0
+        timeout = 0 if tasks else _SLICE_NS
         for node in nodes:
             for timer in node.timers:
                 until = timer.time_until_next_call()
@@ -180,10 +182,6 @@ class Executor:
                 timeout = 0
         if deadline_ns is not None:
             timeout = min(timeout, max(deadline_ns - time.monotonic_ns(), 0))
-        self._wake_guard.set(False)
-        with self._tasks_lock:
-            if any(not t.done() and not t.executing() for t in self._tasks):
-                timeout = 0
         if timeout > 0:
             self._waitset.wait(timeout)
         ready = [(t, None) for t in tasks]
