@@ -148,3 +148,24 @@ def test_train_updates_counts_and_logits():
     losses, done, frames = im.train_updates(agent, opt, data, 4, 8, np.random.default_rng(0),
                                             streams=2)
     assert done == 4 and len(losses) == 4 and frames == 64
+
+
+def test_cli_round_writes_log_and_loadable_checkpoints(tmp_path):
+    out = tmp_path / 'run'
+    assert im.main(['--out', str(out), '--rounds', '0', '--num-envs', '2', '--streams', '2',
+                    '--steps', '32', '--fixed-patterns', '--blocks0', '1', '--updates0', '2',
+                    '--seq-len', '16', '--hidden', '16', '--head-gain', '1', '--p0', '1',
+                    '--p1', '0', '--tau-target', '0', '--eval-episodes', '1',
+                    '--threads', '1']) == 0
+    rows = (out / 'imitation.csv').read_text().splitlines()
+    header = rows[0].split(',')
+    assert {'frames', 'episode_reward', 'remaining', 'tau'} <= set(header) and len(rows) == 2
+    row = dict(zip(header, rows[1].split(',')))
+    assert int(row['frames']) == 64 and int(row['updates']) == 2
+    assert 0.0 <= float(row['tau']) <= 1.0          # sigmoid of the tau-step output
+    for name in ('policy.pt', 'policy_round0.pt', 'best.pt'):
+        policy = load_policy(str(out / name))
+        assert policy.uses_tau_step
+    raw = torch.load(out / 'policy.pt', weights_only=True)
+    assert raw['model']['mu_head.weight'].norm() > 0.5     # re-initialized with gain 1
+    assert torch.load(out / 'imitation_state.pt', weights_only=True)['counters']['round'] == 0

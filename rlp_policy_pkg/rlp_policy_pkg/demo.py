@@ -63,7 +63,7 @@ def build_parser():
     p.add_argument('--episodes', type=int, default=0,
                    help='number of episodes (default: one per pattern; patterns repeat)')
     p.add_argument('--policy', default='', choices=('', 'rl', 'servo'),
-                   help="default: 'rl' when a model ships with rlp_policy_pkg, else 'servo'")
+                   help="default: policy_node's ('servo' until a shipped model beats it)")
     p.add_argument('--model', default='', help='checkpoint for --policy rl')
     p.add_argument('--seed', type=int, default=0, help='seed of the first episode (then +1)')
     # Twice real time: a command still reaches sim_node well before its next frame (p99 8 ms,

@@ -17,8 +17,8 @@ and IK gives the joint command, all stamped with the image's stamp. After `episo
 images (256) the episode ends and the laser goes off. Images of the wrong encoding or size
 are counted, logged (rate-limited) and skipped.
 
-Parameters: policy ('rl' or 'servo'; default 'rl' when a model ships with the package,
-else 'servo'), model (checkpoint path; '' = the shipped model), device ('cpu' or 'cuda'),
+Parameters: policy ('rl' or 'servo'; default 'servo': the shipped model does not yet beat
+the servo baseline, see results/README.md), model (checkpoint path; '' = the shipped model), device ('cpu' or 'cuda'),
 deterministic (True: the Gaussian's mean), episode_frames (256; 0 = no limit). A model that
 is missing or cannot be loaded is a one-line error at start-up (exit code 2).
 """
@@ -38,8 +38,11 @@ from std_srvs.srv import Trigger
 from rlp_sim_pkg import kinematics as K
 
 from .actions import IMAGE_SIZE, initial_target, integrate, joint_targets
-from .policies import default_model_path, load_policy
+from .policies import load_policy
 
+# The shipped model (policy:=rl) does not yet trace as well as the servo baseline
+# (results/README.md), so the servo stays the default until one does.
+DEFAULT_POLICY = 'servo'
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOG_PERIOD_S = 2.0
@@ -49,7 +52,7 @@ class PolicyNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('policy_node', **kwargs)
-        policy = self.declare_parameter('policy', 'rl' if default_model_path() else 'servo').value
+        policy = self.declare_parameter('policy', DEFAULT_POLICY).value
         model = self.declare_parameter('model', '').value
         device = self.declare_parameter('device', 'cpu').value
         deterministic = self.declare_parameter('deterministic', True).value

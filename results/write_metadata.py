@@ -1,0 +1,59 @@
+"""Writes rlp_policy_pkg/models/policy.json: how the shipped model was made and how it scores.
+
+    python results/write_metadata.py RUN_DIR SOURCE_CHECKPOINT results/eval_summary.json
+"""
+import json
+import os
+import platform
+import sys
+
+import torch
+
+
+def cpu_model():
+    with open('/proc/cpuinfo') as f:
+        for line in f:
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    return platform.processor()
+
+
+def main(run_dir, source, summary_path, out='rlp_policy_pkg/rlp_policy_pkg/models/policy.json'):
+    args = json.load(open(os.path.join(run_dir, 'args.json')))
+    meta_run = json.load(open(os.path.join(run_dir, 'run_meta.json')))
+    ck = torch.load(source, weights_only=True)
+    summary = json.load(open(summary_path))
+    keys = ('learned_mean_remaining_gt', 'learned_mean_remaining_prr',
+            'unlearned_mean_remaining_gt', 'unlearned_mean_remaining_prr',
+            'learned_mean_hausdorff', 'unlearned_mean_hausdorff', 'episodes_per_pattern')
+    evaluation = {pol: {tau: {k: v[k] for k in keys if k in v} for tau, v in taus.items()}
+                  for pol, taus in summary.items()}
+    meta = {
+        'model': 'rlp_policy_pkg/models/policy.pt',
+        'kind': 'policy checkpoint (checkpoint.py), actor only; loads with weights_only=True',
+        'recipe': 'DAgger imitation of the servo baseline into the paper actor (CNN + LSTM), '
+                  'tau = 0 scenes only, SDC tau step first (see results/README.md)',
+        'training_command': meta_run['command'],
+        'code_commit': meta_run['commit'],
+        'code_note': meta_run.get('code_note', ''),
+        'seed': args['args']['seed'],
+        'config': ck['config'],
+        'counters': ck['counters'],
+        'frames_collected': ck['counters']['frames'],
+        'sample_frames_trained': ck['counters']['sample_frames'],
+        'optimizer_updates': ck['counters']['updates'],
+        'wall_time_s': ck['counters']['wall_time'],
+        'started_utc': meta_run['started_utc'],
+        'source_checkpoint': os.path.relpath(source),
+        'machine': {'cpu': cpu_model(), 'cores': os.cpu_count(), 'gpu': None,
+                    'torch_threads': args['args']['threads'], 'torch': torch.__version__},
+        'evaluation_command': meta_run.get('evaluation_command', ''),
+        'evaluation': evaluation,
+    }
+    with open(out, 'w') as f:
+        json.dump(meta, f, indent=2)
+    print(f'wrote {out}')
+
+
+if __name__ == '__main__':
+    main(*sys.argv[1:])
