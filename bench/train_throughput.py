@@ -60,7 +60,8 @@ def n_workers(workers, rollout_frames, iterations, hidden=None):
     total = lambda k: sum(float(r[k]) for r in rows)   # noqa: E731
     wall = sum(rollout_frames / float(r['fps']) for r in rows)
     # env and inference are the root's share; the other workers run theirs at the same time
-    return {'setup': f'{workers} workers, 1 thread each', 'workers': workers, 'threads': 1,
+    return {'setup': f'{workers} workers (1 rollout thread each, {workers}-thread update)',
+            'workers': workers, 'threads': 1,
             'hidden': hidden or recipe('paper').hidden,
             **split(len(rows) * rollout_frames, wall, total('env_time'), total('inference_time'),
                     total('update_time'))}

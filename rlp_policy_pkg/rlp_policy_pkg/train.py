@@ -298,7 +298,7 @@ def build_parser():
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
                    help='continue from CHECKPOINT (default: OUT/checkpoint.pt)')
     p.add_argument('--device', default='auto', choices=('auto', 'cpu', 'cuda'))
-    p.add_argument('--threads', type=int, default=0, help='torch threads of the update per worker (default 1; rollouts always use 1)')
+    p.add_argument('--threads', type=int, default=0, help='torch threads of the root\'s update (default: one per worker; rollouts always use 1)')
     p.add_argument('--env', default='spr', choices=('spr', 'toy'),
                    help='spr: the SPR environment; toy: a tiny stand-in for smoke tests')
     p.add_argument('--no-tensorboard', action='store_true')
@@ -386,12 +386,13 @@ def main(argv=None):
                             f'this run asks for {value!r}')
         cfg = dataclasses.replace(saved, **{f: v for f, v in overrides.items() if f in RESUME_MAY_CHANGE})
 
-    # One thread per worker by default: on a shared 2-core machine a second OpenMP thread that
-    # has to wait for a busy core makes the update several times slower; use --workers for cores.
-    threads = args.threads or 1
-    torch.set_num_threads(threads)
-
     comm = Comm.from_env(device)
+    # Rollouts run on one thread per worker. Only the root updates, while the other workers
+    # wait for its parameters, so by default the update takes one thread per worker (2 workers
+    # on 2 cores: 315 -> 416 frames/s). A lone worker keeps one thread: a second OpenMP thread
+    # that must wait for a core busy with something else makes the update several times slower.
+    threads = args.threads or min(comm.world, os.cpu_count() or 1)
+    torch.set_num_threads(threads)
     stop = threading.Event()
 
     def on_signal(signum, frame):
