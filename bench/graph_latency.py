@@ -10,7 +10,6 @@ baseline) and /prr/image (after PRR). CPU share = CPU seconds / wall seconds of 
 process over the measured episodes (100 % = one core). Goal (issue 8): p99 under 10 ms.
 """
 import os
-import signal
 import subprocess
 import sys
 import time

@@ -19,7 +19,7 @@ from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import context, executor, spin_for, spin_until  # noqa: F401 (fixtures)
+from rclpy_helpers import spin_for, spin_until
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PKGS = [str(ROOT / p) for p in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg')]

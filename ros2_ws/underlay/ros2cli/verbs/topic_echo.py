@@ -26,7 +26,7 @@ def add_arguments(parser):
     parser.add_argument('-f', '--full-length', action='store_true',
                         help='Output all elements for arrays, bytes, and string with a length '
                              '> --truncate-length, by default they are truncated after '
-                             f'--truncate-length elements with \'...\'')
+                             '--truncate-length elements with \'...\'')
     parser.add_argument('-l', '--truncate-length', type=int, default=DEFAULT_TRUNCATE_LENGTH,
                         help='The length to truncate arrays, bytes, and string to '
                              f'(default: {DEFAULT_TRUNCATE_LENGTH})')
