@@ -43,9 +43,9 @@ from std_srvs.srv import Trigger
 
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
 from rlp_perception_pkg.prr import PRR
-from rlp_sim_pkg.patterns import LEARNED, UNLEARNED, resolve
 
 from . import evaluation_figures as figs
+from .evaluate import parse_patterns
 
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -229,18 +229,6 @@ class Demo:
                 w.writerow([f'{(t - start) / 1e9:.4f}', f'{pan:.6f}', f'{tilt:.6f}',
                             f'{vpan:.6f}', f'{vtilt:.6f}', f'{x:.3f}', f'{y:.3f}', f'{area:g}'])
         return ep
-
-
-def parse_patterns(spec):
-    """'learned', 'unlearned', 'all' or comma-separated names (each checked)."""
-    groups = {'learned': list(LEARNED), 'unlearned': list(UNLEARNED),
-              'all': list(LEARNED) + list(UNLEARNED)}
-    if spec in groups:
-        return groups[spec]
-    names = [name.strip() for name in spec.split(',') if name.strip()]
-    for name in names:
-        resolve(name)               # ValueError names the bad one
-    return names
 
 
 def _slug(pattern):
