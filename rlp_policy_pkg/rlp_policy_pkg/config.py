@@ -7,6 +7,7 @@ choice where the paper is silent, marked "ours".
 import dataclasses
 
 NETWORKS = ('fc', 'lstm', 'lstm2', 'lstm3')
+ENCODERS = ('conv', 'keypoints')
 CURRICULA = ('eie', 'ere', 'lic', 'sdc')
 
 
@@ -14,6 +15,9 @@ CURRICULA = ('eie', 'ere', 'lic', 'sdc')
 class Config:
     # --- network (networks.py) ---
     network: str = 'lstm'          # 'lstm' (paper), 'fc', 'lstm2', 'lstm3': the ablation of Fig. 15
+    encoder: str = 'conv'          # 'conv': the paper's Actor-CNN (4608 features); 'keypoints'
+                                   # (ours): spatial-softmax keypoints, networks.KeypointCNN
+    keypoints: int = 32            # ours: K of the 'keypoints' encoder
     hidden: int = 64               # ours: LSTM / FC width of actor and critic (paper silent);
                                    # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
@@ -51,6 +55,10 @@ class Config:
     def validate(self, workers=1):
         if self.network not in NETWORKS:
             raise ValueError(f'network must be one of {NETWORKS}, got {self.network!r}')
+        if self.encoder not in ENCODERS:
+            raise ValueError(f'encoder must be one of {ENCODERS}, got {self.encoder!r}')
+        if self.keypoints < 1:
+            raise ValueError(f'keypoints must be >= 1, got {self.keypoints}')
         if self.curriculum not in CURRICULA:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if self.critic not in ('q', 'v'):

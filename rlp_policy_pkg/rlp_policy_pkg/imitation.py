@@ -45,7 +45,7 @@ from rlp_sim_pkg.patterns import LEARNED
 
 from . import checkpoint as ckpt_io
 from .actions import ACTION_CLIP
-from .config import recipe
+from .config import ENCODERS, recipe
 from .networks import Agent, layer_init
 from .servo import Servo
 from .vector_env import SPRVectorEnv
@@ -206,9 +206,9 @@ def train_updates(agent, opt, dataset, updates, seq_len, rng, streams=32, device
 
 
 # ---- evaluation and checkpoints --------------------------------------------------------
-def sdc_config(hidden=128, seed=0):
+def sdc_config(hidden=128, seed=0, encoder='conv'):
     """The config a shipped imitation actor is built from (curriculum sdc: tau step first)."""
-    return recipe('paper', curriculum='sdc', hidden=hidden, seed=seed)
+    return recipe('paper', curriculum='sdc', hidden=hidden, seed=seed, encoder=encoder)
 
 
 def policy_payload(agent, cfg, counters):
@@ -260,6 +260,8 @@ def build_parser():
     p.add_argument('--streams', type=int, default=32, help='env streams per minibatch')
     p.add_argument('--lr', type=float, default=7e-4)
     p.add_argument('--hidden', type=int, default=128)
+    p.add_argument('--encoder', choices=ENCODERS, default='conv',
+                   help="actor encoder: conv (the paper's) or keypoints (spatial softmax)")
     p.add_argument('--tau-target', type=float, default=0.9, help='SDC level the policy asks for')
     p.add_argument('--p0', type=float, default=0.25, help='share of collected episodes at tau = 0')
     p.add_argument('--p1', type=float, default=0.25, help='share at tau = 1 (the rest: uniform)')
@@ -284,7 +286,7 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     rng = np.random.default_rng(args.seed)
     torch.manual_seed(args.seed)
-    cfg = sdc_config(args.hidden, args.seed)
+    cfg = sdc_config(args.hidden, args.seed, args.encoder)
     agent = Agent(cfg)
     if args.head_gain:              # PPO's 0.01 head gain starves the CNN of gradient in BC
         layer_init(agent.mu_head, args.head_gain)

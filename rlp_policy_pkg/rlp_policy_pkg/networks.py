@@ -1,6 +1,8 @@
 """The actor-critic of DESIGN.md section 6 (paper Fig. 5).
 
-    Actor-CNN    I_reduce uint8 (3, 96, 96) -> 32 x 12 x 12 = 4608 features
+    Actor-CNN    I_reduce uint8 (3, 96, 96) -> 32 x 12 x 12 = 4608 features (encoder 'conv', the
+                 paper's), or K keypoints (x, y, mean activation) = 3K features (encoder
+                 'keypoints', ours: see KeypointCNN)
     Actor core   features -> LSTM (or FC / stacked LSTM, the Fig. 15 ablation) -> mean mu (4,)
     policy       N(mu, diag(sigma^2)) over a = (dx, dy, dz, tau); log sigma is a learned,
                  state-independent parameter; at test time a = mu
@@ -19,10 +21,10 @@ import math
 import torch
 from torch import nn
 
-from .config import Config
+from .config import ENCODERS, Config
 
 OBS_SHAPE = (3, 96, 96)
-FEATURES = 32 * 12 * 12
+FEATURES = 32 * 12 * 12          # the paper's encoder
 STATE_DIM = 25
 ACTION_DIM = 4
 # Which action components a step's log-probability uses: positions (dx, dy, dz) on ordinary
@@ -54,6 +56,54 @@ class ActorCNN(nn.Module):
         conv1 = self.net[0]
         x = nn.functional.conv2d(obs.float(), conv1.weight * (1.0 / 255.0), conv1.bias, stride=4, padding=2)
         return self.net[2:](self.net[1](x))
+
+
+class KeypointCNN(nn.Module):
+    """(B, 3, 96, 96) uint8 -> (B, 3K): K spatial-softmax keypoints (ours, not the paper's).
+
+    The paper's first convolution (8x8/4 -> 16 x 24 x 24), a 3x3 convolution (32 channels,
+    receptive field 16 px: the dot and the stroke around it), a 1x1 convolution to K maps, and
+    per map the softmax-weighted mean position (x, y) and the map's mean activation. On a
+    96 px image whose board is ~30 px wide the flattened 12 x 12 grid of the paper locates the
+    dot to a cell of 8 px; the expectation over a 24 x 24 softmax is sub-pixel, and what the
+    action needs is the direction from the dot to the stroke ahead, a difference of positions.
+    Positions are in units of 8 px from the image centre (range +-6), so a pixel is 0.125.
+    """
+
+    GRID = 24
+
+    def __init__(self, keypoints=32):
+        super().__init__()
+        self.keypoints = keypoints
+        self.conv1 = layer_init(nn.Conv2d(3, 16, 8, stride=4, padding=2))
+        self.conv2 = layer_init(nn.Conv2d(16, 32, 3, padding=1))
+        self.maps = layer_init(nn.Conv2d(32, keypoints, 1), 1.0)
+        centres = (torch.arange(self.GRID, dtype=torch.float32) + 0.5) * (96 / self.GRID) - 48.0
+        self.register_buffer('pos', centres / 8.0, persistent=False)
+
+    @property
+    def features(self):
+        return 3 * self.keypoints
+
+    def forward(self, obs):
+        x = nn.functional.conv2d(obs.float(), self.conv1.weight * (1.0 / 255.0), self.conv1.bias,
+                                 stride=4, padding=2)
+        m = self.maps(torch.relu(self.conv2(torch.relu(x))))        # (B, K, 24, 24)
+        b, k = m.shape[:2]
+        p = torch.softmax(m.reshape(b, k, -1), -1).reshape(b, k, self.GRID, self.GRID)
+        x_mean = (p.sum(2) * self.pos).sum(-1)                       # (B, K)
+        y_mean = (p.sum(3) * self.pos).sum(-1)
+        return torch.cat([x_mean, y_mean, m.mean((2, 3))], -1)
+
+
+def make_encoder(encoder, keypoints):
+    """-> (module, its feature count)."""
+    if encoder == 'conv':
+        return ActorCNN(), FEATURES
+    if encoder == 'keypoints':
+        cnn = KeypointCNN(keypoints)
+        return cnn, cnn.features
+    raise ValueError(f'encoder must be one of {ENCODERS}, got {encoder!r}')
 
 
 class LSTMCore(nn.Module):
@@ -136,11 +186,11 @@ class Agent(nn.Module):
         super().__init__()
         cfg = cfg or Config()
         self.network, self.critic_kind = cfg.network, cfg.critic
-        self.cnn = ActorCNN()
-        self.actor_core = make_core(cfg.network, FEATURES, cfg.hidden)
+        self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
+        self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
         self.mu_head = layer_init(nn.Linear(cfg.hidden, ACTION_DIM), 0.01)
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), float(cfg.init_log_std)))
-        critic_in = FEATURES + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
+        critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
 
@@ -157,9 +207,9 @@ class Agent(nn.Module):
 
     # Both take time-major (T, B, ...) inputs.
     def actor(self, obs, starts, state):
-        """-> features (T, B, 4608), mu (T, B, 4), new actor state."""
+        """-> features (T, B, F), mu (T, B, 4), new actor state."""
         t, b = obs.shape[:2]
-        features = self.cnn(obs.reshape(t * b, *obs.shape[2:])).reshape(t, b, FEATURES)
+        features = self.cnn(obs.reshape(t * b, *obs.shape[2:])).reshape(t, b, self.features)
         y, state = self.actor_core(features, starts, state)
         return features, self.mu_head(y), state
 

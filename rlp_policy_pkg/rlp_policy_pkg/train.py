@@ -36,7 +36,7 @@ import torch
 
 from . import checkpoint as ckpt_io
 from . import ppo
-from .config import CURRICULA, NETWORKS, RECIPES, Config, recipe
+from .config import CURRICULA, ENCODERS, NETWORKS, RECIPES, Config, recipe
 from .curricula import Curriculum
 from .distributed import Comm
 from .networks import Agent
@@ -267,7 +267,7 @@ def summary_line(m):
 
 # Config fields settable from the command line (dest -> Config field).
 OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_worker': 'envs_per_worker',
-             'seed': 'seed', 'network': 'network', 'hidden': 'hidden',
+             'seed': 'seed', 'network': 'network', 'encoder': 'encoder', 'hidden': 'hidden',
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps'}
@@ -286,6 +286,7 @@ def build_parser():
     p.add_argument('--envs-per-worker', type=int, help='environments per worker (default 8)')
     p.add_argument('--seed', type=int, help='default 0')
     p.add_argument('--network', choices=NETWORKS, help='lstm (paper), fc, lstm2, lstm3')
+    p.add_argument('--encoder', choices=ENCODERS, help='conv (paper) or keypoints (ours)')
     p.add_argument('--hidden', type=int, help='actor / critic core width (default 64)')
     p.add_argument('--rollout-frames', type=int, help='M, all workers together (default 4096)')
     p.add_argument('--minibatch-frames', type=int, help='default 256')
