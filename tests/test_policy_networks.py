@@ -121,3 +121,54 @@ def test_policy_acts_with_the_mean_and_keeps_its_memory():
     torch.testing.assert_close(torch.from_numpy(a1), mu[0])
     a3 = policy.act(obs[0].numpy(), {}, starts=[True, False])   # env 0 starts over
     assert (a3[0] == a1[0]).all() and not (a3[1] == a1[1]).all()
+
+
+# ---- the 'keypoints' encoder (ours) ---------------------------------------------------------
+def test_keypoint_encoder_shapes_critic_width_and_step():
+    torch.manual_seed(0)
+    agent = Agent(Config(encoder='keypoints', keypoints=8, hidden=16))
+    assert agent.features == 24
+    assert agent.critic_core.ih[0].in_features == 24 + 4 + 25
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    state = agent.initial_state(B)
+    features, mu, _ = agent.actor(obs, starts, state[0])
+    assert features.shape == (T, B, 24) and mu.shape == (T, B, 4)
+    a, lp, q, _ = agent.step(obs[0], priv[0], starts[0], state, torch.ones(B, 4))
+    assert a.shape == (B, 4) and torch.isfinite(lp).all() and torch.isfinite(q).all()
+
+
+def red_dot_detector(cnn):
+    """Weights that make keypoint 0 a sharp detector of red pixels (R high, G and B low)."""
+    with torch.no_grad():
+        for conv in (cnn.conv1, cnn.conv2, cnn.maps):
+            conv.weight.zero_()
+            conv.bias.zero_()
+        cnn.conv1.weight[0, 0] = 1.0 / 64       # mean of R - G - B over the 8 x 8 window
+        cnn.conv1.weight[0, 1] = -1.0 / 64
+        cnn.conv1.weight[0, 2] = -1.0 / 64
+        cnn.conv2.weight[0, 0, 1, 1] = 1.0
+        cnn.maps.weight[0, 0] = 200.0
+
+
+@pytest.mark.parametrize('x, y', [(10, 80), (48, 48), (70, 20), (90, 5)])
+def test_keypoint_follows_a_red_dot_in_image_coordinates(x, y):
+    """Keypoint 0's (x, y) is the dot's position in units of 8 px from the image centre."""
+    from rlp_policy_pkg.networks import KeypointCNN
+    cnn = KeypointCNN(keypoints=4)
+    red_dot_detector(cnn)
+    img = torch.zeros(1, 3, 96, 96, dtype=torch.uint8)
+    img[0, 0, y - 1:y + 2, x - 1:x + 2] = 255
+    with torch.no_grad():
+        out = cnn(img)[0]
+    kx, ky = float(out[0]), float(out[4])
+    # sub-cell precision: well inside one 4 px cell of the 24 x 24 grid
+    assert abs(kx - (x + 0.5 - 48) / 8) < 0.3, kx
+    assert abs(ky - (y + 0.5 - 48) / 8) < 0.3, ky
+
+
+def test_unknown_encoder_is_refused():
+    with pytest.raises(ValueError, match='encoder must be one of'):
+        Config(encoder='resnet').validate()
+    with pytest.raises(ValueError, match='encoder must be one of'):
+        Agent(Config(encoder='resnet'))

@@ -188,10 +188,15 @@ def train_block(agent, opt, block, seq_len, max_grad_norm=1.0, device='cpu', env
 
 
 def train_updates(agent, opt, dataset, updates, seq_len, rng, streams=32, device='cpu',
-                  deadline=None, max_grad_norm=1.0):
-    """About `updates` optimizer steps over random blocks / env groups of the data set."""
+                  deadline=None, max_grad_norm=1.0, progress_every=10.0):
+    """About `updates` optimizer steps over random blocks / env groups of the data set;
+    a progress line every `progress_every` seconds (0: none)."""
     losses, done, frames = [], 0, 0
+    last = time.time()
     while done < updates and dataset.blocks:
+        if progress_every and time.time() - last > progress_every:
+            last = time.time()
+            print(f'  updates {done}/{updates} loss {np.mean(losses[-50:]):.4f}', flush=True)
         block = dataset.blocks[int(rng.integers(len(dataset.blocks)))]
         n = block.obs.shape[1]
         lo = int(rng.integers(0, max(1, n - streams + 1)))
