@@ -3,6 +3,7 @@ training plots, merging runs, and clear errors."""
 import csv
 import json
 import math
+import os
 import pathlib
 import sys
 
@@ -163,3 +164,24 @@ def test_a_checkpoint_is_evaluated_through_load_actor(tmp_path):
     summary = json.loads((out / 'eval_summary.json').read_text())
     assert set(summary) == {'sdc', 'servo'}
     assert 0.0 <= summary['sdc']['1.0']['learned_mean_remaining_gt'] <= 1.0
+
+
+def test_imitation_logs_get_a_heldout_figure_and_ppo_logs_do_not(tmp_path):
+    from rlp_policy_pkg import evaluation_figures as figs
+    ppo = tmp_path / 'ppo' / 'train.csv'
+    ppo.parent.mkdir()
+    write_training_log(ppo)
+    assert [os.path.basename(p) for p in figs.training_figures([ppo], tmp_path / 'a')] == \
+        ['learning_curve.png', 'tau.png']
+    imitation = tmp_path / 'imitation' / 'imitation.csv'
+    imitation.parent.mkdir()
+    with open(imitation, 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['round', 'frames', 'episode_reward', 'remaining', 'tau',
+                    'remaining_gt_tau0', 'remaining_gt_tau1'])
+        for r in range(5):
+            w.writerow([r, 8192 * (r + 1), 5 + r, 0.5 - r / 20, 0.9, 0.4 - r / 20, 0.6 - r / 20])
+    written = figs.training_figures([ppo, imitation], tmp_path / 'b')
+    assert [os.path.basename(p) for p in written] == \
+        ['learning_curve.png', 'tau.png', 'heldout_remaining.png']
+    assert (tmp_path / 'b' / 'heldout_remaining.png').read_bytes()[:4] == b'\x89PNG'

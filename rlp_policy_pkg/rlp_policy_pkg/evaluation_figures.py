@@ -18,6 +18,8 @@ from rlp_sim_pkg.patterns import LEARNED, UNLEARNED  # noqa: E402
 
 PAIRS_PER_ROW = 5
 TRAINING_COLUMNS = ('frames', 'episode_reward', 'remaining', 'tau')
+# held-out ground-truth remaining ratio per tau (imitation.py logs them every round)
+HELDOUT_COLUMNS = ('remaining_gt_tau0', 'remaining_gt_tau1')
 
 
 def path_figure(episodes, path, title='', remaining_label='λ GT'):
@@ -58,7 +60,8 @@ def read_training_log(path):
     with open(path, newline='') as f:
         rows = [r for r in csv.DictReader(f) if r.get('frames') not in (None, '')]
     columns = {}
-    for name in TRAINING_COLUMNS:
+    names = TRAINING_COLUMNS + tuple(c for c in HELDOUT_COLUMNS if rows and c in rows[0])
+    for name in names:
         values = []
         for r in rows:
             try:
@@ -96,7 +99,26 @@ def training_figures(paths, out_dir):
     ax.legend(fontsize=7)
     fig.tight_layout()
     _save(fig, tau)
-    return [curve, tau]
+    written = [curve, tau]
+
+    heldout = [(label, log) for label, log in logs if all(c in log for c in HELDOUT_COLUMNS)]
+    if heldout:
+        path = os.path.join(out_dir, 'heldout_remaining.png')
+        fig, ax = plt.subplots(figsize=(6, 3.2))
+        for label, log in heldout:
+            for column, style in zip(HELDOUT_COLUMNS, ('-o', '--s')):
+                ok = np.isfinite(log[column])
+                ax.plot(log['frames'][ok], log[column][ok], style, ms=3, lw=1,
+                        label=f"{label} tau {column[-1]}")
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel('training frames (collected)')
+        ax.set_ylabel('held-out remaining ratio (GT)')
+        ax.set_title('Held-out episodes after each round, learned patterns', fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        _save(fig, path)
+        written.append(path)
+    return written
 
 
 def _plot(ax, x, y, label, smooth=True):
