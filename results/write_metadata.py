@@ -31,8 +31,7 @@ def main(run_dir, source, summary_path, out='rlp_policy_pkg/rlp_policy_pkg/model
     meta = {
         'model': 'rlp_policy_pkg/models/policy.pt',
         'kind': 'policy checkpoint (checkpoint.py), actor only; loads with weights_only=True',
-        'recipe': 'DAgger imitation of the servo baseline into the paper actor (CNN + LSTM), '
-                  'tau = 0 scenes only, SDC tau step first (see results/README.md)',
+        'recipe': meta_run['recipe'],
         'training_command': meta_run['command'],
         'code_commit': meta_run['commit'],
         'code_note': meta_run.get('code_note', ''),

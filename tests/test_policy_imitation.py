@@ -169,3 +169,25 @@ def test_cli_round_writes_log_and_loadable_checkpoints(tmp_path):
     raw = torch.load(out / 'policy.pt', weights_only=True)
     assert raw['model']['mu_head.weight'].norm() > 0.5     # re-initialized with gain 1
     assert torch.load(out / 'imitation_state.pt', weights_only=True)['counters']['round'] == 0
+
+
+def test_cli_keypoint_encoder_round_resumes_into_a_second_round(tmp_path):
+    """--encoder keypoints ships a loadable 'keypoints' actor; --resume continues the count."""
+    out = tmp_path / 'run'
+    argv = ['--out', str(out), '--num-envs', '2', '--streams', '2', '--steps', '32',
+            '--blocks0', '1', '--updates0', '2', '--updates', '2', '--seq-len', '16',
+            '--hidden', '16', '--encoder', 'keypoints', '--head-gain', '1',
+            '--eval-episodes', '1', '--threads', '1', '--device', 'cpu']
+    assert im.main(argv + ['--rounds', '0']) == 0
+    assert im.main(argv + ['--rounds', '1', '--resume']) == 0
+    rows = (out / 'imitation.csv').read_text().splitlines()
+    assert [r.split(',')[0] for r in rows[1:]] == ['0', '1']
+    raw = torch.load(out / 'policy.pt', weights_only=True)
+    assert raw['config']['encoder'] == 'keypoints' and raw['counters']['round'] == 1
+    assert load_policy(str(out / 'policy.pt')).uses_tau_step
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason='this machine has CUDA')
+def test_cli_device_cuda_without_cuda_is_a_clear_error(tmp_path, capsys):
+    assert im.main(['--out', str(tmp_path / 'run'), '--device', 'cuda']) == 2
+    assert 'no CUDA device is available' in capsys.readouterr().err

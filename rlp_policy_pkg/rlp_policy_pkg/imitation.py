@@ -48,6 +48,7 @@ from .actions import ACTION_CLIP
 from .config import ENCODERS, recipe
 from .networks import Agent, layer_init
 from .servo import Servo
+from .train import resolve_device
 from .vector_env import SPRVectorEnv
 
 LOG_COLUMNS = ('round', 'frames', 'dataset_frames', 'updates', 'sample_frames', 'wall_time',
@@ -223,7 +224,7 @@ def policy_payload(agent, cfg, counters):
             'config': cfg.to_dict(), 'model': actor, 'counters': dict(counters)}
 
 
-def heldout_eval(agent, episodes=2, taus=(0.0, 1.0), patterns=LEARNED, base_seed=1):
+def heldout_eval(agent, episodes=2, taus=(0.0, 1.0), patterns=LEARNED, base_seed=1, device='cpu'):
     """Deterministic episodes on held-out scene seeds (base_seed 1; the evaluation CLI uses 0).
 
     -> {tau: (mean remaining_gt, mean remaining_prr, mean reward)}, chosen tau (sigmoid of
@@ -231,7 +232,7 @@ def heldout_eval(agent, episodes=2, taus=(0.0, 1.0), patterns=LEARNED, base_seed
     """
     from .evaluate import episode_seed, run_episodes
     from .policies import ActorPolicy
-    policy = ActorPolicy(ckpt_io.Policy(agent), 'imitation', True, uses_tau_step=True)
+    policy = ActorPolicy(ckpt_io.Policy(agent, device), 'imitation', True, uses_tau_step=True)
     jobs = [(p, e, episode_seed(p, e, base_seed)) for p in patterns for e in range(episodes)]
     out = {}
     for tau in taus:
@@ -241,9 +242,9 @@ def heldout_eval(agent, episodes=2, taus=(0.0, 1.0), patterns=LEARNED, base_seed
                     float(np.mean([e.reward for e in eps])))
     agent.train()
     with torch.no_grad():
-        blank = torch.zeros(1, 1, 3, 96, 96, dtype=torch.uint8)
-        _, mu, _ = agent.actor(blank, torch.ones(1, 1, dtype=torch.bool),
-                               agent.actor_core.initial_state(1))
+        blank = torch.zeros(1, 1, 3, 96, 96, dtype=torch.uint8, device=device)
+        _, mu, _ = agent.actor(blank, torch.ones(1, 1, dtype=torch.bool, device=device),
+                               agent.actor_core.initial_state(1, device))
     return out, float(torch.sigmoid(mu[0, 0, 3]))
 
 
@@ -279,6 +280,8 @@ def build_parser():
     p.add_argument('--eval-episodes', type=int, default=2, help='held-out episodes per pattern')
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--threads', type=int, default=2)
+    p.add_argument('--device', default='auto', choices=('auto', 'cpu', 'cuda'),
+                   help='auto: CUDA where available, else CPU')
     p.add_argument('--resume', action='store_true', help='continue from OUT/imitation_state.pt')
     return p
 
@@ -291,10 +294,17 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     rng = np.random.default_rng(args.seed)
     torch.manual_seed(args.seed)
+    try:
+        device = resolve_device(args.device, 0)
+    except ValueError as exc:
+        print(f'imitate: error: {exc}', file=sys.stderr)
+        return 2
     cfg = sdc_config(args.hidden, args.seed, args.encoder)
     agent = Agent(cfg)
     if args.head_gain:              # PPO's 0.01 head gain starves the CNN of gradient in BC
         layer_init(agent.mu_head, args.head_gain)
+    agent.to(device)
+    print(f'imitate: {cfg.encoder} encoder, hidden {cfg.hidden}, on {device}', flush=True)
     opt = torch.optim.Adam(agent.actor_parameters(), lr=args.lr)
     counters = {'round': -1, 'frames': 0, 'updates': 0, 'sample_frames': 0, 'wall_time': 0.0}
     best = math.inf
@@ -332,7 +342,7 @@ def main(argv=None):
             break
         beta = 1.0 if r == 0 else args.beta0 * 0.5 ** (r - 1)
         nblocks = args.blocks0 if r == 0 or not data.blocks else args.blocks
-        policy = None if beta >= 1.0 else ckpt_io.Policy(agent)
+        policy = None if beta >= 1.0 else ckpt_io.Policy(agent, device)
         ended = []
         t0 = time.time()
         for _ in range(nblocks):
@@ -351,12 +361,12 @@ def main(argv=None):
         for g in opt.param_groups:
             g['lr'] = args.lr if r < 3 else args.lr * 0.5
         losses, done, seen = train_updates(agent, opt, data, args.updates0 if r == 0 else args.updates,
-                                     args.seq_len, rng, args.streams, deadline=deadline,
-                                     max_grad_norm=args.grad_clip)
+                                     args.seq_len, rng, args.streams, device=device,
+                                     deadline=deadline, max_grad_norm=args.grad_clip)
         counters['updates'] += done
         counters['sample_frames'] += seen
         t2 = time.time()
-        ev, chosen = heldout_eval(agent, args.eval_episodes)
+        ev, chosen = heldout_eval(agent, args.eval_episodes, device=device)
         counters['round'] = r
         counters['wall_time'] = wall0 + time.time() - t_start
         mean_gt = 0.5 * (ev[0.0][0] + ev[1.0][0])
