@@ -173,3 +173,40 @@ def test_workers_2_launches_two_gloo_processes_and_resumes(tmp_path, capsys):
     assert [int(r['frames']) for r in rows(out)] == [128, 256]
     assert main(TOY + ['--rollout-frames', '128', '--out', out, '--frames', '384', '--resume']) == 2
     assert 'written by 2 workers' in capsys.readouterr().err
+
+
+def test_init_starts_the_actor_from_a_policy_and_takes_its_shape(tmp_path):
+    from rlp_policy_pkg.config import Config
+    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.networks import Agent
+    torch.manual_seed(3)
+    cfg = Config(encoder='keypoints', keypoints=4, hidden=12, curriculum='sdc')
+    source = Agent(cfg)
+    with torch.no_grad():
+        source.mu_head.bias.fill_(0.5)           # unlike any fresh init (bias 0)
+    init = tmp_path / 'init.pt'
+    checkpoint.save(init, policy_payload(source, cfg, {'round': 0}))
+    i = TOY.index('--hidden')
+    base = TOY[:i] + TOY[i + 2:]
+    out = tmp_path / 'run'
+    assert main([*base, '--frames', '96', '--epochs', '1', '--out', str(out),
+                 '--init', str(init)]) == 0
+    trained = torch.load(out / 'checkpoint.pt', weights_only=True)
+    assert trained['config']['encoder'] == 'keypoints' and trained['config']['hidden'] == 12
+    # one small PPO update moves the head's bias a little, not back to a fresh 0
+    assert torch.allclose(trained['model']['mu_head.bias'], torch.full((4,), 0.5), atol=0.05)
+
+
+def test_init_refuses_a_conflicting_width_and_resume_together(tmp_path, capsys):
+    from rlp_policy_pkg.config import Config
+    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.networks import Agent
+    cfg = Config(hidden=12)
+    init = tmp_path / 'init.pt'
+    checkpoint.save(init, policy_payload(Agent(cfg), cfg, {}))
+    assert main([*TOY, '--frames', '96', '--out', str(tmp_path / 'a'), '--init', str(init)]) == 2
+    assert 'has hidden=12, this run asks for 8' in capsys.readouterr().err
+    assert main([*TOY, '--out', str(tmp_path / 'b'), '--init', str(init), '--resume']) == 2
+    assert 'not both' in capsys.readouterr().err
+    assert main([*TOY, '--out', str(tmp_path / 'c'), '--init', str(tmp_path / 'none.pt')]) == 2
+    assert 'no such file' in capsys.readouterr().err

@@ -4,6 +4,7 @@
     python -m rlp_policy_pkg.train --curriculum sdc --workers 2 ...        # spawns 2 workers
     torchrun --nproc-per-node 2 -m rlp_policy_pkg.train --curriculum sdc ...
     ros2 run rlp_policy_pkg train --out runs/sdc --resume                 # continue exactly
+    ros2 run rlp_policy_pkg train --init runs/imitation/best.pt ...       # PPO from an imitation actor
 
 Each iteration: every worker collects rollout_frames / N frames from its vector env, computes
 GAE, the root gathers and updates, workers soft-update towards the root. Writes, under --out:
@@ -189,6 +190,14 @@ class Trainer:
         if payload is not None:
             ckpt_io.save(path, payload)
 
+    def init_actor(self, ckpt, path='checkpoint'):
+        """The actor's weights from a checkpoint (every worker reads the same file); the
+        critic and the optimizers keep their fresh start."""
+        ckpt_io.check_state_dict(path, ckpt['model'], self.agent.state_dict(),
+                                 only=ckpt_io.ACTOR_PREFIXES)
+        actor = {k: v for k, v in ckpt['model'].items() if k.startswith(ckpt_io.ACTOR_PREFIXES)}
+        self.agent.load_state_dict(actor, strict=False)
+
     def load(self, ckpt, path='checkpoint'):
         """Restores a payload from checkpoint.load(); every worker reads the same file."""
         ckpt_io.check_state_dict(path, ckpt['model'], self.agent.state_dict())
@@ -273,6 +282,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'max_steps': 'max_steps'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every')
+# What shapes the actor: --init takes these from its checkpoint.
+ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden')
 
 
 def build_parser():
@@ -298,6 +309,9 @@ def build_parser():
     p.add_argument('--out', default=None, help='output directory (default runs/<curriculum>_s<seed>)')
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
                    help='continue from CHECKPOINT (default: OUT/checkpoint.pt)')
+    p.add_argument('--init', metavar='CHECKPOINT',
+                   help="start the actor from this checkpoint's actor (e.g. an imitation "
+                        'policy.pt); its network, encoder and width are used, the critic starts fresh')
     p.add_argument('--device', default='auto', choices=('auto', 'cpu', 'cuda'))
     p.add_argument('--threads', type=int, default=0, help='torch threads of the root\'s update (default: one per worker; rollouts always use 1)')
     p.add_argument('--env', default='spr', choices=('spr', 'toy'),
@@ -373,6 +387,21 @@ def main(argv=None):
         return fail(str(exc))
     out = args.out or os.path.join('runs', f'{cfg.curriculum}_s{cfg.seed}')
 
+    init = None
+    if args.init:
+        if args.resume is not None:
+            return fail('give --init or --resume, not both (a resumed run has its own weights)')
+        try:
+            init = ckpt_io.load(args.init)
+        except ckpt_io.CheckpointError as exc:
+            return fail(str(exc))
+        for field in ACTOR_FIELDS:
+            theirs = getattr(init['config'], field)
+            if field in overrides and overrides[field] != theirs:
+                return fail(f'--init {args.init} has {field}={theirs!r}, this run asks for '
+                            f'{overrides[field]!r}')
+        cfg = dataclasses.replace(cfg, **{f: getattr(init['config'], f) for f in ACTOR_FIELDS})
+
     resume_path, ckpt = None, None
     if args.resume is not None:
         resume_path = os.path.join(out, 'checkpoint.pt') if args.resume == 'auto' else args.resume
@@ -410,6 +439,8 @@ def main(argv=None):
         if ckpt is not None:
             trainer.load(ckpt, resume_path)
             ckpt = None
+        if init is not None:
+            trainer.init_actor(init, args.init)
         if comm.is_root:
             os.makedirs(out, exist_ok=True)
             with open(os.path.join(out, 'config.json'), 'w') as f:
