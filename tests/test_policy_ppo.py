@@ -38,6 +38,16 @@ def test_paper_defaults():
     cfg.validate(1)
     with pytest.raises(ValueError):
         Config(rollout_frames=100).validate(1)
+    assert cfg.encoder == 'conv'                  # the paper's Actor-CNN
+
+
+def test_keypoints_recipe_is_the_paper_with_the_shipped_actor_shape():
+    cfg = recipe('keypoints', seed=3)
+    paper = recipe('paper', seed=3)
+    assert (cfg.encoder, cfg.hidden) == ('keypoints', 128)
+    differ = {k for k, v in cfg.to_dict().items() if paper.to_dict()[k] != v}
+    assert differ == {'encoder', 'hidden'}
+    cfg.validate(1)
 
 
 def test_gae_on_a_hand_example():

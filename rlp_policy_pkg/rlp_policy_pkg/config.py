@@ -92,6 +92,9 @@ class Config:
 
 RECIPES = {
     'paper': Config,
+    # ours: the paper's PPO with the shipped actor's shape (spatial-softmax keypoints, width
+    # 128), e.g. for `train --recipe keypoints --init <imitation policy.pt>`
+    'keypoints': lambda: Config(encoder='keypoints', hidden=128),
 }
 
 
