@@ -175,13 +175,16 @@ def test_cli_keypoint_encoder_round_resumes_into_a_second_round(tmp_path):
     """--encoder keypoints ships a loadable 'keypoints' actor; --resume continues the count."""
     out = tmp_path / 'run'
     argv = ['--out', str(out), '--num-envs', '2', '--streams', '2', '--steps', '32',
-            '--blocks0', '1', '--updates0', '2', '--updates', '2', '--seq-len', '16',
+            '--blocks0', '2', '--updates0', '2', '--updates', '2', '--seq-len', '16',
             '--hidden', '16', '--encoder', 'keypoints', '--head-gain', '1',
             '--eval-episodes', '1', '--threads', '1', '--device', 'cpu']
     assert im.main(argv + ['--rounds', '0']) == 0
     assert im.main(argv + ['--rounds', '1', '--resume']) == 0
     rows = (out / 'imitation.csv').read_text().splitlines()
     assert [r.split(',')[0] for r in rows[1:]] == ['0', '1']
+    # round 0: 2 servo blocks of 2 envs x 32 steps; the resumed round rebuilds its data set
+    # (2 policy blocks + 1 servo block), and every frame collected is counted
+    assert [int(r.split(',')[1]) for r in rows[1:]] == [128, 128 + 192]
     raw = torch.load(out / 'policy.pt', weights_only=True)
     assert raw['config']['encoder'] == 'keypoints' and raw['counters']['round'] == 1
     assert load_policy(str(out / 'policy.pt')).uses_tau_step

@@ -356,6 +356,7 @@ def main(argv=None):
                 blk, _ = collect(env, servo, args.steps, rng, None, 1.0, args.tau_target,
                                  args.p0, args.p1, reset_opts)
                 data.add(blk)
+                counters['frames'] += blk.frames          # collected again: frames all the same
         agent.train()
         t1 = time.time()
         for g in opt.param_groups:
