@@ -40,8 +40,9 @@ from rlp_sim_pkg import kinematics as K
 from .actions import IMAGE_SIZE, initial_target, integrate, joint_targets
 from .policies import load_policy
 
-# The shipped model (policy:=rl) does not yet trace as well as the servo baseline
-# (results/README.md), so the servo stays the default until one does.
+# The shipped model (policy:=rl) meets the paper's goals in the training renderer but not yet
+# under sim_node's pybullet camera, and the servo baseline is better in both
+# (results/README.md), so the servo stays the default until a model beats it.
 DEFAULT_POLICY = 'servo'
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
