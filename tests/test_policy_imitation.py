@@ -194,3 +194,20 @@ def test_cli_keypoint_encoder_round_resumes_into_a_second_round(tmp_path):
 def test_cli_device_cuda_without_cuda_is_a_clear_error(tmp_path, capsys):
     assert im.main(['--out', str(tmp_path / 'run'), '--device', 'cuda']) == 2
     assert 'no CUDA device is available' in capsys.readouterr().err
+
+
+def test_cli_collects_with_the_pybullet_renderer_when_asked(tmp_path, monkeypatch):
+    """--renderer reaches the collecting env (sim_node's camera, to close the renderer gap)."""
+    made = []
+    real = im.SPRVectorEnv
+
+    def spy(*args, **kwargs):
+        env = real(*args, **kwargs)
+        made.append(kwargs.get('renderer'))
+        return env
+    monkeypatch.setattr(im, 'SPRVectorEnv', spy)
+    assert im.main(['--out', str(tmp_path / 'run'), '--rounds', '0', '--num-envs', '1',
+                    '--streams', '1', '--steps', '16', '--blocks0', '1', '--updates0', '1',
+                    '--seq-len', '16', '--hidden', '8', '--eval-episodes', '1', '--threads', '1',
+                    '--renderer', 'pybullet']) == 0
+    assert made == ['pybullet']

@@ -278,6 +278,9 @@ def build_parser():
     p.add_argument('--grad-clip', type=float, default=1.0, help='gradient norm clip, 0: none')
     p.add_argument('--max-dataset-frames', type=int, default=130_000)
     p.add_argument('--eval-episodes', type=int, default=2, help='held-out episodes per pattern')
+    p.add_argument('--renderer', default='fast', choices=('fast', 'pybullet'),
+                   help="collection renderer: fast (default), or pybullet, sim_node's camera "
+                        '(~40x slower; the held-out check stays on fast)')
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--threads', type=int, default=2)
     p.add_argument('--device', default='auto', choices=('auto', 'cpu', 'cuda'),
@@ -329,7 +332,7 @@ def main(argv=None):
         log.writeheader()
 
     env = SPRVectorEnv(args.num_envs, patterns=LEARNED, tau_mode='policy',
-                       seed=args.seed * 1000 + counters['round'] + 1)
+                       seed=args.seed * 1000 + counters['round'] + 1, renderer=args.renderer)
     servo = Servo()
     data = Dataset(args.max_dataset_frames)
     reset_opts = None
