@@ -6,6 +6,8 @@ concurrent runs on the same machine from hearing each other.
 import os
 import pathlib
 
+import pytest
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
 os.environ.setdefault('CYCLONEDDS_URI', (REPO / 'config' / 'cyclonedds.xml').as_uri())
@@ -19,3 +21,14 @@ os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')
 # it, and `ros2_process` (a `ros2 ...` subprocess that is always stopped afterwards).
 from rclpy_helpers import context, executor  # noqa: E402,F401
 from test_cli_support import ros2_process  # noqa: E402,F401
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Tiny networks: a second OpenMP thread only adds waiting, badly so on a busy 2-core box.
+    Policy test modules opt in with `pytestmark = pytest.mark.usefixtures('one_torch_thread')`."""
+    import torch                   # here, so test modules without torch do not import it
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

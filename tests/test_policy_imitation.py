@@ -13,12 +13,7 @@ from rlp_policy_pkg.servo import Servo
 from rlp_policy_pkg.vector_env import SPRVectorEnv, sigmoid
 
 
-@pytest.fixture(autouse=True)
-def _threads():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 
 def small_agent(seed=0):

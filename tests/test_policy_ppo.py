@@ -13,13 +13,7 @@ from rlp_policy_pkg.toy_env import ToyVectorEnv
 from rlp_policy_pkg.train import Trainer
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny networks: a second OpenMP thread only adds waiting, badly so on a busy 2-core box."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 
 def tiny(**kw):

@@ -14,13 +14,7 @@ from rlp_policy_pkg import checkpoint
 from rlp_policy_pkg.train import COLUMNS, main
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny networks: a second OpenMP thread only adds waiting, badly so on a busy 2-core box."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 # Four envs x 24 frames an iteration, tiny networks: a few seconds a run.
 TOY = ['--env', 'toy', '--rollout-frames', '96', '--envs-per-worker', '4', '--seq-len', '8',

@@ -93,12 +93,8 @@ def training_figures(paths, out_dir):
     for label, log in logs:
         _plot(ax, log['frames'], log['tau'], label, smooth=False)
     ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel('training frames')
-    ax.set_ylabel('tau (randomization level)')
-    ax.set_title('Curriculum tau (cf. paper Fig. 14)', fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    _save(fig, tau)
+    _finish(fig, ax, tau, 'training frames', 'tau (randomization level)',
+            'Curriculum tau (cf. paper Fig. 14)')
     written = [curve, tau]
 
     heldout = [(label, log) for label, log in logs if all(c in log for c in HELDOUT_COLUMNS)]
@@ -111,12 +107,8 @@ def training_figures(paths, out_dir):
                 ax.plot(log['frames'][ok], log[column][ok], style, ms=3, lw=1,
                         label=f"{label} tau {column[-1]}")
         ax.set_ylim(0, 1.02)
-        ax.set_xlabel('training frames (collected)')
-        ax.set_ylabel('held-out remaining ratio (GT)')
-        ax.set_title('Held-out episodes after each round, learned patterns', fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        _save(fig, path)
+        _finish(fig, ax, path, 'training frames (collected)', 'held-out remaining ratio (GT)',
+                'Held-out episodes after each round, learned patterns')
         written.append(path)
     return written
 
@@ -140,6 +132,16 @@ def _label(path, paths):
     if parent and stems.count(parent) == 1:
         return parent
     return os.path.splitext(os.path.basename(path))[0]
+
+
+def _finish(fig, ax, path, xlabel, ylabel, title):
+    """Labels, title and legend of a one-axes figure, then save it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
 
 
 def _save(fig, path):
