@@ -2,8 +2,8 @@
 pybullet's camera, with the dot at known places.
 
 Ground truth for the fast renderer is the board homography (the board and dot outlines
-drawn 4x supersampled, as synthetic.Scene does); for pybullet it is the camera's
-segmentation mask. Pixels on an outline are partly both, so "false" means more than one
+drawn 4x supersampled, as synthetic.Scene does); for pybullet it is the segmentation mask
+of a one-sample-per-pixel render. Pixels on an outline are partly both, so "false" means more than one
 pixel away from the true region.
 """
 import pathlib
@@ -131,8 +131,9 @@ def test_pybullet_camera_frames(pybullet_world, seed):
     scene, bodies = world.scene, world.bodies
 
     def shot(hit):
-        bodies.show_dot(None if hit is None else scene.plane_to_world(hit))
-        return camera_image(world.client, scene, segmentation=True)
+        """sim_node's frame, and the segmentation of a plain render as ground truth."""
+        frame = world.render(None if hit is None else scene.plane_to_world(hit))
+        return frame, camera_image(world.client, scene, segmentation=True)[1]
 
     first, seg = shot(None)
     board = seg == bodies.board

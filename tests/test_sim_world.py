@@ -11,7 +11,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pk
 from rlp_sim_pkg import kinematics as K  # noqa: E402
 from rlp_sim_pkg import scene as S  # noqa: E402
 from rlp_sim_pkg.batched_world import BatchedWorld  # noqa: E402
-from rlp_sim_pkg.fast_renderer import FastRenderer, SUPERSAMPLE, _supersampled  # noqa: E402
+from rlp_sim_pkg.fast_renderer import (  # noqa: E402
+    SUPERSAMPLE, FastRenderer, _supersampled, dot_outlines)
 from rlp_sim_pkg.patterns import BOARD_SIZE, PATTERNS  # noqa: E402
 from rlp_sim_pkg.pybullet_scene import camera_image  # noqa: E402
 from rlp_sim_pkg.state import STATE_DIM  # noqa: E402
@@ -108,15 +109,16 @@ def iou(a, b):
 def test_two_renderers_draw_the_same_scene(world):
     rng = np.random.default_rng(0)
     names = list(PATTERNS)
-    board_iou, pattern_iou, dot_err = [], [], []
+    board_iou, pattern_iou, dot_err, grey_err = [], [], [], []
     for i in range(50):
         world.reset(seed=1000 + i, tau=1.0, pattern=names[i % len(names)])
         world.robot.reset_joints(*aim(world.scene, rng.uniform(-0.2, 0.2, 2)))
         world.laser = True
         frame = world._frame()
-        world.bodies.show_dot(world.scene.plane_to_world(frame.hit))
-        pb, seg = camera_image(world.client, world.scene, segmentation=True)
+        pb = world.render(world.scene.plane_to_world(frame.hit))
+        seg = camera_image(world.client, world.scene, segmentation=True)[1]
         fast = FastRenderer(world.scene, world.pattern).render(frame.hit)
+        grey_err.append(np.abs(pb.astype(int) - fast.astype(int)).mean())
         b_pb = (seg == world.bodies.board) | (seg == world.bodies.dot)
         b_fast = fast_board_mask(world.scene)
         ink = [b & (cv2.cvtColor(im, cv2.COLOR_RGB2GRAY) < 128) & ~red(im)
@@ -128,10 +130,35 @@ def test_two_renderers_draw_the_same_scene(world):
     print(f'renderer agreement over 50 scenes at tau=1: board IoU min {min(board_iou):.3f} '
           f'mean {np.mean(board_iou):.3f}; pattern IoU min {min(pattern_iou):.3f} '
           f'mean {np.mean(pattern_iou):.3f}; dot centroid error max {max(dot_err):.2f} px '
-          f'mean {np.mean(dot_err):.2f} px')
+          f'mean {np.mean(dot_err):.2f} px; mean |difference| max {max(grey_err):.2f} of 255')
     assert min(board_iou) >= 0.95
     assert min(pattern_iou) >= 0.8
     assert max(dot_err) <= 1.0
+    # Both supersample the static picture; one sample per pixel gave 2.3 to 3.0 here.
+    assert max(grey_err) <= 1.0
+
+
+def test_dot_covers_its_true_area_in_both_renderers(world):
+    """The 1.5 cm dot: pixels whose centres it covers, about its projected area in both.
+
+    (cv2.fillPoly, which the fast renderer used before, painted 1.9 times the area; a
+    policy trained on those dots failed on pybullet's.)
+    """
+    rng = np.random.default_rng(1)
+    true_px, fast_px, pb_px = [], [], []
+    for i in range(40):
+        world.reset(seed=2000 + i, tau=float(i % 2), pattern='circle')
+        fast = FastRenderer(world.scene, world.pattern)
+        for hit in rng.uniform(-0.15, 0.15, (4, 2)):
+            outline = dot_outlines(fast.homography[None], hit[None])[0]
+            true_px.append(cv2.contourArea(outline.astype(np.float32)))
+            fast_px.append(red(fast.render(hit)).sum())
+            pb_px.append(red(world.render(world.scene.plane_to_world(hit))).sum())
+    true_px, fast_px, pb_px = map(np.mean, (true_px, fast_px, pb_px))
+    print(f'dot area: projected {true_px:.2f} px, fast renderer {fast_px:.2f} px, '
+          f'pybullet {pb_px:.2f} px (160 dots)')
+    assert abs(fast_px / true_px - 1) <= 0.1
+    assert abs(pb_px / true_px - 1) <= 0.25
 
 
 def test_laser_off_no_red_and_beam_off_board_no_dot(world):

@@ -3,8 +3,8 @@
 The board and the background are planes, so each is a cv2.warpPerspective of its texture.
 Per episode the static picture is rendered once, 4x supersampled and area-averaged down
 (the strokes are only ~2 px wide at 96 x 96); per frame only the dot is drawn: the 1.5 cm
-disc's outline mapped through the board homography and filled (no anti-aliasing), as
-pybullet's TinyRenderer fills its disc.
+disc's outline mapped through the board homography, and the pixels whose centres it holds
+(no anti-aliasing), as pybullet's TinyRenderer fills its disc.
 """
 import cv2
 import numpy as np
@@ -51,9 +51,21 @@ def dot_outlines(homographies, hits):
 
 
 def draw_dot(image, outline):
-    """Fill one dot outline (S, 2) into image (H, W, 3) in place."""
-    pts = np.round(outline * 256).astype(np.int32).reshape(-1, 1, 2)    # 8 fractional bits
-    cv2.fillPoly(image, [pts], DOT_COLOUR, cv2.LINE_8, shift=8)
+    """Paint the pixels whose centres lie inside a convex dot outline (S, 2), in place.
+
+    That is TinyRenderer's rule (one sample per pixel). cv2.fillPoly also paints every
+    pixel an edge passes through, which drew the dot at about 1.9 times its area.
+    """
+    h, w = image.shape[:2]
+    x0, y0 = np.maximum(np.ceil(outline.min(axis=0)).astype(int), 0)
+    x1, y1 = np.minimum(np.floor(outline.max(axis=0)).astype(int), [w - 1, h - 1])
+    if x0 > x1 or y0 > y1:
+        return
+    ys, xs = np.mgrid[y0:y1 + 1, x0:x1 + 1]
+    a, e = outline[:, None, None, :], (np.roll(outline, -1, axis=0) - outline)[:, None, None, :]
+    cross = e[..., 0] * (ys - a[..., 1]) - e[..., 1] * (xs - a[..., 0])    # (S, h, w)
+    inside = np.all(cross >= 0, axis=0) | np.all(cross <= 0, axis=0)
+    image[ys[inside], xs[inside]] = DOT_COLOUR
 
 
 class FastRenderer:

@@ -3,7 +3,12 @@
 The board and background are textured quads (explicit UVs, so texture pixel (col, row) lands
 where textures.texture_to_plane says). Lighting is flat (ambient 1, no diffuse, specular or
 shadow) so both renderers show the textures' own colours.
+
+TinyRenderer takes one sample per pixel, so 2 px strokes come out jagged; a camera pixel
+integrates the light over its area. camera_image(supersample=k) renders k x k samples per
+pixel and area-averages them, as the fast renderer does for its static picture.
 """
+import dataclasses
 import os
 import tempfile
 
@@ -78,14 +83,38 @@ class PybulletScene:
         return np.array(hit[3]) if hit[0] == self.board else None
 
 
-def camera_image(client, scene, segmentation=False):
-    """pybullet TinyRenderer image (H, W, 3) uint8 RGB, and the segmentation mask if asked."""
-    w, h, rgba, _, seg = p.getCameraImage(
-        scene.width, scene.height, scene.view_matrix().T.ravel().tolist(),
-        scene.projection_matrix().T.ravel().tolist(), renderer=p.ER_TINY_RENDERER,
+def supersampled_projection(scene, k):
+    """Projection of a k-times larger image whose k x k blocks average to scene's pixels.
+
+    TinyRenderer puts the principal point at (W/2, H/2 - 1) (see scene.intrinsics). Rendered
+    k times larger it lands at (kW/2, kH/2 - 1) big pixels, which is not k times the small
+    one: shift it by (k - 1)/2 big pixels right and up, an off-axis term in NDC.
+    """
+    big = dataclasses.replace(scene, width=scene.width * k, height=scene.height * k)
+    proj = big.projection_matrix()
+    proj[0, 2] = -(k - 1) / big.width
+    proj[1, 2] = -(k - 1) / big.height
+    return proj
+
+
+def camera_image(client, scene, segmentation=False, supersample=1):
+    """pybullet TinyRenderer image (H, W, 3) uint8 RGB, and the segmentation mask if asked.
+
+    supersample=k: k x k samples per pixel, area-averaged (no segmentation then).
+    """
+    k = int(supersample)
+    if k < 1 or (k > 1 and segmentation):
+        raise ValueError(f'supersample must be >= 1, and 1 with segmentation; got {k}')
+    w, h = scene.width * k, scene.height * k
+    proj = scene.projection_matrix() if k == 1 else supersampled_projection(scene, k)
+    _, _, rgba, _, seg = p.getCameraImage(
+        w, h, scene.view_matrix().T.ravel().tolist(), proj.T.ravel().tolist(),
+        renderer=p.ER_TINY_RENDERER,
         lightAmbientCoeff=1.0, lightDiffuseCoeff=0.0, lightSpecularCoeff=0.0, shadow=0,
         flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
-    img = np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[..., :3].copy()
+    img = np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[..., :3]
+    if k > 1:
+        return cv2.resize(img, (scene.width, scene.height), interpolation=cv2.INTER_AREA)
     if segmentation:
-        return img, np.reshape(np.asarray(seg), (h, w))
-    return img
+        return img.copy(), np.reshape(np.asarray(seg), (h, w))
+    return img.copy()

@@ -6,6 +6,11 @@
 
 pybullet holds the robot (position motors), the board, background and dot, and answers the
 beam's ray test. Images are RGB uint8 (height, width, 3).
+
+The camera sees only the board, the background and the dot, so the pybullet renderer draws
+the static picture once per episode, 4x supersampled (pybullet_scene.camera_image), and per
+frame only the dot: the frame's pixels that pybullet's segmentation gives to the dot body
+are pasted over the static picture. The fast renderer works the same way.
 """
 import dataclasses
 
@@ -13,7 +18,7 @@ import numpy as np
 import pybullet as p
 
 from . import patterns as P
-from .fast_renderer import FastRenderer
+from .fast_renderer import FastRenderer, SUPERSAMPLE
 from .ground_truth import Coverage
 from .motion import SUBSTEPS, DT
 from .pybullet_scene import PybulletScene, camera_image
@@ -74,6 +79,8 @@ class World:
         self.robot.reset_joints(*s.initial_joints())
         if self.renderer == 'pybullet':
             self.bodies = PybulletScene(c, s, board_texture(s, self.pattern), scene_background(s))
+            self.bodies.show_dot(None)
+            self.static_image = camera_image(c, s, supersample=SUPERSAMPLE)
         else:     # pybullet still answers the ray test; the textures stay a texel each
             self.bodies = PybulletScene(c, s, np.full((1, 1, 3), 255, np.uint8),
                                         np.zeros((1, 1, 3), np.uint8))
@@ -109,7 +116,12 @@ class World:
         """The camera image with the dot at hit_world (world point or None)."""
         if self.renderer == 'pybullet':
             self.bodies.show_dot(hit_world)
-            return camera_image(self.client, self.scene)
+            img = self.static_image.copy()
+            if hit_world is not None:
+                frame, seg = camera_image(self.client, self.scene, segmentation=True)
+                dot = seg == self.bodies.dot
+                img[dot] = frame[dot]
+            return img
         hit = None if hit_world is None else self.scene.world_to_plane(hit_world)
         return self.fast.render(hit)
 
