@@ -149,6 +149,10 @@ def test_start_publishes_a_latched_episode_stamped_after_the_reset(sim):
         after = [stamp_ns(m.header.stamp) for m in probe.images[before:]]
         assert after[-1] >= stamp_ns(episode.stamp)
         assert stamp_ns(probe.images[before - 1].header.stamp) < stamp_ns(episode.stamp)
+        # the new scene's first frame comes a full period (1/50 s) after the episode header,
+        # not at once, so the header (another topic) is there first
+        first = min(t for t in after if t >= stamp_ns(episode.stamp))
+        assert first - stamp_ns(episode.stamp) >= 0.9 * 1e9 / 50
     # a node that joins now still hears the current episode
     late = []
     peer = Node('sim_late_joiner', context=probe.executor.context)

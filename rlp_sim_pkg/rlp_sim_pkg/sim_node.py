@@ -7,7 +7,8 @@ the current parameters and the `seed` parameter if it was set since the last sta
 the previous episode's seed + 1. After the reset it publishes /rlp/episode
 (std_msgs/Header: stamp = now, frame_id = the episode number 1, 2, ...; reliable,
 transient local, depth 1), which starts the episode in perception_node and policy_node:
-every camera frame stamped at or after it shows the new scene.
+every camera frame stamped at or after it shows the new scene, the first one a frame period
+after it.
 
 Parameters: pattern (name, superformula:... or PNG path), tau [0, 1], seed (>= 0),
 rate (frames per wall-clock second; each frame is 1/20 s of simulated time, so 20 is real
@@ -88,7 +89,8 @@ class SimNode(Node):
         self.world = None
         self.episode = 0            # /rlp/start calls so far; the scene at start-up is episode 0
         self._new_episode()
-        self.timer = self.create_timer(1.0 / self.get_parameter('rate').value, self._tick)
+        self.timer = None
+        self._start_timer(self.get_parameter('rate').value)
         self.get_logger().info(
             f'sim_node: {self.world.renderer} renderer, {self.world.width}x{self.world.height} '
             f'at {self.get_parameter("rate").value:g} frames/s; pattern '
@@ -120,6 +122,10 @@ class SimNode(Node):
         # Stamped after the reset: every frame stamped from now on shows the new scene.
         self.episode_pub.publish(Header(stamp=self.get_clock().now().to_msg(),
                                         frame_id=str(self.episode)))
+        # The first frame a full period later, not at once (a reset takes longer than a
+        # period): /rlp/episode (reliable) then reaches perception_node and policy_node
+        # before the new scene's first frame, which travels on another topic.
+        self._start_timer(self.get_parameter('rate').value)
         response.success = True
         response.message = (f'episode {self.episode} started: seed {self._episode_seed}, '
                             f'tau {par["tau"]:g}, pattern {par["pattern"]}')
@@ -135,10 +141,14 @@ class SimNode(Node):
             if p.name == 'seed':
                 self._seed_given = True
             elif p.name == 'rate':
-                self.timer.cancel()
-                self.destroy_timer(self.timer)
-                self.timer = self.create_timer(1.0 / p.value, self._tick)
+                self._start_timer(p.value)
         return SetParametersResult(successful=True)
+
+    def _start_timer(self, rate):
+        if self.timer is not None:
+            self.timer.cancel()
+            self.destroy_timer(self.timer)
+        self.timer = self.create_timer(1.0 / rate, self._tick)
 
     # ---- commands -----------------------------------------------------------------------
     def _on_command(self, msg):
