@@ -18,6 +18,14 @@ def cpu_model():
     return platform.processor()
 
 
+def goals(summary):
+    """The issue's quality goals (learned mean ground-truth remaining ratio) for 'sdc'."""
+    gt = {tau: summary['sdc'][tau]['learned_mean_remaining_gt'] for tau in ('0.0', '1.0')}
+    return {'tau1_learned_gt_le_0.128': gt['1.0'] <= 0.128,
+            'tau0_learned_gt_le_0.082': gt['0.0'] <= 0.082,
+            'stretch_tau1_le_0.06': gt['1.0'] <= 0.06}
+
+
 def main(run_dir, source, summary_path, out='rlp_policy_pkg/rlp_policy_pkg/models/policy.json'):
     args = json.load(open(os.path.join(run_dir, 'args.json')))
     meta_run = json.load(open(os.path.join(run_dir, 'run_meta.json')))
@@ -38,7 +46,8 @@ def main(run_dir, source, summary_path, out='rlp_policy_pkg/rlp_policy_pkg/model
         'seed': args['args']['seed'],
         'config': ck['config'],
         'counters': ck['counters'],
-        'frames_collected': ck['counters']['frames'],
+        'frames_collected': ck['counters']['frames'] + meta_run.get('frames_uncounted', 0),
+        'frames_note': meta_run.get('frames_note', ''),
         'sample_frames_trained': ck['counters']['sample_frames'],
         'optimizer_updates': ck['counters']['updates'],
         'wall_time_s': ck['counters']['wall_time'],
@@ -48,6 +57,7 @@ def main(run_dir, source, summary_path, out='rlp_policy_pkg/rlp_policy_pkg/model
                     'torch_threads': args['args']['threads'], 'torch': torch.__version__},
         'evaluation_command': meta_run.get('evaluation_command', ''),
         'evaluation': evaluation,
+        'goals': goals(summary),
     }
     with open(out, 'w') as f:
         json.dump(meta, f, indent=2)

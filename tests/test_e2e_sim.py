@@ -5,7 +5,6 @@ The test process is a fourth node: it calls /rlp/start and listens to /rlp/episo
 /prr/image, /prr/remaining and /rlp/laser. Waits are deadlines; the launch and everything
 it started are stopped by the ros2_process fixture whatever happens.
 """
-import pathlib
 import signal
 
 import pytest
@@ -18,8 +17,6 @@ from std_srvs.srv import Trigger
 from rclpy_helpers import spin_until
 from test_cli_support import wait_gone
 
-SHIPPED_MODEL = pathlib.Path(__file__).resolve().parents[1] / \
-    'rlp_policy_pkg' / 'rlp_policy_pkg' / 'models' / 'policy.pt'
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FRAMES = 256
@@ -51,20 +48,14 @@ class Observer:
         return self.episodes[-1]
 
 
-# The shipped model was trained on the fast renderer's images; under pybullet's camera it
-# traces this circle less well (0.53 of it left; results/README.md, renderer gap), so the rl
-# case runs the graph with the renderer it was trained on.
-@pytest.mark.parametrize('policy, renderer', [
-    ('servo', 'pybullet'),
-    pytest.param('rl', 'fast', marks=pytest.mark.skipif(
-        not SHIPPED_MODEL.is_file(),
-        reason=f'no shipped model yet ({SHIPPED_MODEL.relative_to(SHIPPED_MODEL.parents[2])})')),
-])
+# policy '' is the launch file's default: policy_node's, the shipped model.
+@pytest.mark.parametrize('policy', ['', 'servo'])
 def test_sim_graph_traces_the_circle_and_ctrl_c_stops_every_process(
-        executor, ros2_process, policy, renderer):
+        executor, ros2_process, policy):
     graph = Observer(executor)
     launch = ros2_process('launch', 'rlp_sim_pkg', 'sim.launch.py', 'pattern:=circle',
-                          'tau:=0.0', f'policy:={policy}', f'renderer:={renderer}')
+                          'tau:=0.0', f'policy:={policy}')
+    launch.wait_for_line(rf'policy_node: {policy or "rl"} policy on cpu', timeout=60)
     # Up: the service answers and frames flow through perception to us.
     spin_until(executor, lambda: graph.start_client.service_is_ready() and graph.remaining
                and graph.node.count_publishers('/rlp/joint_command') >= 1, timeout=60)

@@ -120,6 +120,24 @@ def test_servo_node_traces_the_circle_in_closed_loop(context, executor):
     assert all(list(c.name) == ['pan_joint', 'tilt_joint'] for c in plant.commands)
 
 
+def test_by_default_the_node_runs_the_shipped_model_and_it_traces_the_circle(
+        context, executor):
+    plant = Plant(executor)
+    node = PolicyNode(context=context)                  # no parameters: the defaults
+    executor.add_node(node)
+    assert node.get_parameter('policy').value == 'rl' and node.policy.name == 'rl'
+    assert node.policy.uses_tau_step                    # the shipped SDC model
+    plant.connect()
+    plant.episode(1)
+    spin_until(executor, lambda: node.active)
+    for frame in range(1, 257):
+        plant.send()
+        plant.wait_command(frame)
+        plant.step()
+    assert plant.out.remaining[0] < 0.3, f'remaining ratio {plant.out.remaining[0]:.3f}'
+    spin_until(executor, lambda: plant.lasers[-1] is False)
+
+
 def test_first_target_is_on_the_initial_beam_and_commands_follow_ik(context, executor):
     plant = Plant(executor, tau=1.0, seed=3)
     node = policy_node(context, executor)

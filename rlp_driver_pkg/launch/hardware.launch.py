@@ -35,7 +35,7 @@ def generate_launch_description():
         arg('camera', '0', 'camera index, /dev/videoN, a video file or frames/%04d.png'),
         arg('rate', '20.0', 'camera frames per second'),
         arg('loop', 'false', 'replay a video file when it ends'),
-        arg('policy', '', "rl | servo (empty: policy_node's default, servo)"),
+        arg('policy', '', "rl | servo (empty: policy_node's default, rl)"),
         arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         Node(package='rlp_driver_pkg', executable='driver_node', name='driver_node',
              output='screen', parameters=[{

@@ -134,7 +134,10 @@ class Policy:
         `starts` (n,) bool, optional: envs whose obs begins a new episode (e.g. done flags from
         an autoresetting vector env); their memory is cleared first.
         """
-        obs = torch.as_tensor(np.asarray(obs), device=self.device)
+        obs = np.asarray(obs)
+        if not obs.flags.writeable:          # e.g. a ROS message's buffer; torch wants its own
+            obs = obs.copy()
+        obs = torch.as_tensor(obs, device=self.device)
         if obs.ndim == 3:
             obs = obs[None]
         if obs.shape[0] != self.n:

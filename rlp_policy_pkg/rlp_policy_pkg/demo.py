@@ -63,7 +63,7 @@ def build_parser():
     p.add_argument('--episodes', type=int, default=0,
                    help='number of episodes (default: one per pattern; patterns repeat)')
     p.add_argument('--policy', default='', choices=('', 'rl', 'servo'),
-                   help="default: policy_node's ('servo' until a shipped model beats it)")
+                   help="default: policy_node's ('rl', the shipped model)")
     p.add_argument('--model', default='', help='checkpoint for --policy rl')
     p.add_argument('--seed', type=int, default=0, help='seed of the first episode (then +1)')
     # Twice real time: a command still reaches sim_node well before its next frame (p99 8 ms,
@@ -332,6 +332,8 @@ def main(argv=None):
                     print(f'[{number:2d}/{count}] {figs.paper_label(pattern):22s} seed {seed:3d}  '
                           f'remaining {e.remaining:.3f}  Hausdorff {e.hausdorff:5.1f} px  '
                           f'({time.monotonic() - t:.1f} s)', flush=True)
+                # launch may flush policy_node's start-up line only after the graph is up
+                demo.policy_name = _policy_from_log(args.out) or demo.policy_name
                 executor.remove_node(node)
                 node.destroy_node()
         except (KeyboardInterrupt, ExternalShutdownException):

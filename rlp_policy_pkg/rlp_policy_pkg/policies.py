@@ -103,5 +103,5 @@ def load_policy(name_or_path, device='cpu', deterministic=True):
     except Exception as e:          # any loader failure becomes the one-line start-up error
         message = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ValueError(f'cannot load model {path}: {message}') from None
-    name = os.path.splitext(os.path.basename(path))[0]
+    name = 'rl' if name_or_path == 'rl' else os.path.splitext(os.path.basename(path))[0]
     return ActorPolicy(actor, name, deterministic, uses_tau_step)

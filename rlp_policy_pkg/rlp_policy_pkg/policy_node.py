@@ -17,8 +17,9 @@ and IK gives the joint command, all stamped with the image's stamp. After `episo
 images (256) the episode ends and the laser goes off. Images of the wrong encoding or size
 are counted, logged (rate-limited) and skipped.
 
-Parameters: policy ('rl' or 'servo'; default 'servo': the shipped model does not yet beat
-the servo baseline, see results/README.md), model (checkpoint path; '' = the shipped model), device ('cpu' or 'cuda'),
+Parameters: policy ('rl', the default: the trained model; or 'servo', the training-free
+baseline, see results/README.md), model (checkpoint path; '' = the shipped model), device
+('cpu' or 'cuda'),
 deterministic (True: the Gaussian's mean), episode_frames (256; 0 = no limit). A model that
 is missing or cannot be loaded is a one-line error at start-up (exit code 2).
 """
@@ -40,10 +41,7 @@ from rlp_sim_pkg import kinematics as K
 from .actions import IMAGE_SIZE, initial_target, integrate, joint_targets
 from .policies import load_policy
 
-# The shipped model (policy:=rl) meets the paper's goals in the training renderer but not yet
-# under sim_node's pybullet camera, and the servo baseline is better in both
-# (results/README.md), so the servo stays the default until a model beats it.
-DEFAULT_POLICY = 'servo'
+DEFAULT_POLICY = 'rl'          # the shipped model; 'servo' is the baseline
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOG_PERIOD_S = 2.0

@@ -3,8 +3,8 @@
     ros2 launch rlp_sim_pkg sim.launch.py pattern:=lemniscate tau:=1.0 policy:=servo
     ros2 service call /rlp/start std_srvs/srv/Trigger     # start a tracing episode
 
-policy:= and model:= left empty keep policy_node's defaults (the servo baseline; policy:=rl
-runs the shipped model). This file only names executables: rlp_sim_pkg gains no
+policy:= and model:= left empty keep policy_node's defaults (the shipped model; policy:=servo
+runs the training-free baseline). This file only names executables: rlp_sim_pkg gains no
 dependency on the perception or policy packages (which depend on it).
 """
 from launch import LaunchDescription
@@ -32,7 +32,7 @@ def generate_launch_description():
         arg('seed', '0', 'seed of the first episode (then +1 per episode)'),
         arg('renderer', 'pybullet', 'pybullet | fast'),
         arg('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
-        arg('policy', '', "rl | servo (empty: policy_node's default, servo)"),
+        arg('policy', '', "rl | servo (empty: policy_node's default, rl)"),
         arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         Node(package='rlp_sim_pkg', executable='sim_node', name='sim_node', output='screen',
              parameters=[{
