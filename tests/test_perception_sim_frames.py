@@ -3,8 +3,8 @@ pybullet's camera, with the dot at known places.
 
 Ground truth for the fast renderer is the board homography (the board and dot outlines
 drawn 4x supersampled, as synthetic.Scene does); for pybullet it is the segmentation mask
-of a one-sample-per-pixel render. Pixels on an outline are partly both, so "false" means more than one
-pixel away from the true region.
+of a one-sample-per-pixel render. Pixels on an outline are partly both, so "false" means
+more than one pixel away from the true region.
 """
 import pathlib
 import sys
