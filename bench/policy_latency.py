@@ -1,7 +1,8 @@
-"""Per-frame inference latency of the paper's actor on CPU, batch 1 (what policy_node does).
+"""Per-frame inference latency of the actor on CPU, batch 1 (what policy_node does).
 
 Times Policy.act (checkpoint.load_actor's object): uint8 frame in, action out, LSTM state
-kept, over a stream of frames. Goal (issue 6): p99 under 2 ms.
+kept, over a stream of frames, for the paper's network (freshly initialized) and the shipped
+model (policy_node's default). Goal (issue 6): p99 under 2 ms.
 """
 import os
 import sys
@@ -13,15 +14,27 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import parser, report  # noqa: E402
 
-from rlp_policy_pkg.checkpoint import Policy  # noqa: E402
+from rlp_policy_pkg.checkpoint import Policy, load, load_actor  # noqa: E402
 from rlp_policy_pkg.config import recipe  # noqa: E402
 from rlp_policy_pkg.networks import Agent  # noqa: E402
+from rlp_policy_pkg.policies import default_model_path  # noqa: E402
 
 
-def measure(threads, frames):
-    torch.set_num_threads(threads)
+def paper_network():
     torch.manual_seed(0)
-    policy = Policy(Agent(recipe('paper')))
+    return Policy(Agent(recipe('paper')))
+
+
+def shipped_model():
+    return load_actor(default_model_path())
+
+
+NETWORKS = {'paper': paper_network, 'shipped': shipped_model}
+
+
+def measure(network, threads, frames):
+    torch.set_num_threads(threads)
+    policy = NETWORKS[network]()
     rng = np.random.default_rng(0)
     stream = rng.integers(0, 256, (16, 1, 3, 96, 96), dtype=np.uint8)
     policy.reset(1)
@@ -33,7 +46,7 @@ def measure(threads, frames):
         policy.act(stream[i % 16])
         times[i] = time.perf_counter() - t0
     ms = times * 1e3
-    return {'threads': threads, 'frames': frames, 'p50_ms': float(np.percentile(ms, 50)),
+    return {'network': network, 'threads': threads, 'frames': frames, 'p50_ms': float(np.percentile(ms, 50)),
             'p99_ms': float(np.percentile(ms, 99)), 'mean_ms': float(ms.mean()),
             'max_ms': float(ms.max())}
 
@@ -42,17 +55,21 @@ def main():
     args = parser(__doc__.split('\n')[0]).parse_args()
     cores = len(os.sched_getaffinity(0))
     frames = 1000 if args.quick else 5000
-    runs = [measure(t, frames) for t in sorted({1, cores})]
+    runs = [measure(n, t, frames) for n in NETWORKS for t in sorted({1, cores})]
     for r in runs:
-        print(f"threads {r['threads']}: p50 {r['p50_ms']:.3f} ms, p99 {r['p99_ms']:.3f} ms, "
-              f"max {r['max_ms']:.3f} ms over {r['frames']} frames")
-    best = min(runs, key=lambda r: r['p99_ms'])
-    cfg = recipe('paper')
+        print(f"{r['network']}, threads {r['threads']}: p50 {r['p50_ms']:.3f} ms, "
+              f"p99 {r['p99_ms']:.3f} ms, max {r['max_ms']:.3f} ms over {r['frames']} frames")
+    best = {n: min((r for r in runs if r['network'] == n), key=lambda r: r['p99_ms'])
+            for n in NETWORKS}
+    shipped = best['shipped']
+    cfg = load(default_model_path())['config']
     report('policy_latency', {'runs': runs, 'best': best, 'goal_p99_ms': 2.0, 'cores': cores,
-                              'network': cfg.network, 'hidden': cfg.hidden},
-           f"{best['p99_ms']:.3f}", 'ms p99',
-           f"batch 1, CPU, {best['threads']} thread(s), {cfg.network} hidden {cfg.hidden}; "
-           f"p50 {best['p50_ms']:.3f} ms; {2.0 / best['p99_ms']:.1f}x under the 2 ms goal")
+                              'shipped_encoder': cfg.encoder, 'shipped_hidden': cfg.hidden},
+           f"{shipped['p99_ms']:.3f}", 'ms p99',
+           f"shipped model ({cfg.encoder} encoder, hidden {cfg.hidden}), batch 1, CPU, "
+           f"{shipped['threads']} thread(s); p50 {shipped['p50_ms']:.3f} ms; "
+           f"{2.0 / shipped['p99_ms']:.1f}x under the 2 ms goal; the paper's network "
+           f"p99 {best['paper']['p99_ms']:.3f} ms")
 
 
 if __name__ == '__main__':
