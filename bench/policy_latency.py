@@ -46,9 +46,9 @@ def measure(network, threads, frames):
         policy.act(stream[i % 16])
         times[i] = time.perf_counter() - t0
     ms = times * 1e3
-    return {'network': network, 'threads': threads, 'frames': frames, 'p50_ms': float(np.percentile(ms, 50)),
-            'p99_ms': float(np.percentile(ms, 99)), 'mean_ms': float(ms.mean()),
-            'max_ms': float(ms.max())}
+    return {'network': network, 'threads': threads, 'frames': frames,
+            'p50_ms': float(np.percentile(ms, 50)), 'p99_ms': float(np.percentile(ms, 99)),
+            'mean_ms': float(ms.mean()), 'max_ms': float(ms.max())}
 
 
 def main():

@@ -192,7 +192,7 @@ def test_cli_device_cuda_without_cuda_is_a_clear_error(tmp_path, capsys):
 
 
 def test_cli_collects_with_the_pybullet_renderer_when_asked(tmp_path, monkeypatch):
-    """--renderer reaches the collecting env (sim_node's camera, to close the renderer gap)."""
+    """--renderer reaches the collecting env (pybullet: sim_node's camera)."""
     made = []
     real = im.SPRVectorEnv
 

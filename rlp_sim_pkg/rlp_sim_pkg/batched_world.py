@@ -17,7 +17,7 @@ import numpy as np
 
 from . import kinematics as K
 from . import patterns as P
-from .fast_renderer import FastRenderer, dot_outlines, draw_dot
+from .fast_renderer import FastRenderer, dot_outlines, draw_dots
 from .ground_truth import Coverage
 from .motion import track
 from .patterns import BOARD_SIZE
@@ -166,9 +166,8 @@ class BatchedWorld:
         np.copyto(self._img, self._base)
         idx = np.nonzero(shown)[0]
         if len(idx):
-            outlines = dot_outlines(self._hom[idx], xy[idx])
-            for k, i in enumerate(idx):
-                draw_dot(self._img[i], outlines[k])
+            draw_dots(self._img, dot_outlines(self._hom[idx], xy[idx]), idx)
+            for i in idx:
                 self._coverage[i].cover(xy[i])
         states = np.concatenate([self.q, self.v, self._scene_state, lp], axis=1)
         return BatchStep(np.ascontiguousarray(self._img.transpose(0, 3, 1, 2)), self.q.copy(),

@@ -50,22 +50,29 @@ def dot_outlines(homographies, hits):
     return img[..., :2] / img[..., 2:]
 
 
-def draw_dot(image, outline):
-    """Paint the pixels whose centres lie inside a convex dot outline (S, 2), in place.
+def draw_dots(images, outlines, indices=None):
+    """Paint dots into images (N, H, W, 3) in place: outline k (n, S, 2) into image indices[k].
 
-    That is TinyRenderer's rule (one sample per pixel). cv2.fillPoly also paints every
-    pixel an edge passes through, which drew the dot at about 1.9 times its area.
+    A pixel is painted when its centre lies inside the convex outline: TinyRenderer's rule
+    (one sample per pixel). cv2.fillPoly also paints every pixel an edge passes through,
+    which drew the dot at about 1.9 times its area. One numpy pass for all n dots: this is
+    on BatchedWorld's step.
     """
-    h, w = image.shape[:2]
-    x0, y0 = np.maximum(np.ceil(outline.min(axis=0)).astype(int), 0)
-    x1, y1 = np.minimum(np.floor(outline.max(axis=0)).astype(int), [w - 1, h - 1])
-    if x0 > x1 or y0 > y1:
+    if len(outlines) == 0:
         return
-    ys, xs = np.mgrid[y0:y1 + 1, x0:x1 + 1]
-    a, e = outline[:, None, None, :], (np.roll(outline, -1, axis=0) - outline)[:, None, None, :]
-    cross = e[..., 0] * (ys - a[..., 1]) - e[..., 1] * (xs - a[..., 0])    # (S, h, w)
-    inside = np.all(cross >= 0, axis=0) | np.all(cross <= 0, axis=0)
-    image[ys[inside], xs[inside]] = DOT_COLOUR
+    idx = np.arange(len(outlines)) if indices is None else np.asarray(indices)
+    h, w = images.shape[1:3]
+    lo = np.floor(outlines.min(axis=1)).astype(int)                       # (n, 2)
+    span = np.arange(int((np.ceil(outlines.max(axis=1)) - lo).max()) + 1)
+    xs = (lo[:, 0, None] + span)[:, None, None, :]                         # (n, 1, 1, m)
+    ys = (lo[:, 1, None] + span)[:, None, :, None]                         # (n, 1, m, 1)
+    a = outlines[:, :, None, None, :]                                      # (n, S, 1, 1, 2)
+    e = (np.roll(outlines, -1, axis=1) - outlines)[:, :, None, None, :]
+    cross = e[..., 0] * (ys - a[..., 1]) - e[..., 1] * (xs - a[..., 0])   # (n, S, m, m)
+    inside = np.all(cross >= 0, axis=1) | np.all(cross <= 0, axis=1)      # (n, m, m)
+    inside &= (xs[:, 0] >= 0) & (xs[:, 0] < w) & (ys[:, 0] >= 0) & (ys[:, 0] < h)
+    k, r, c = np.nonzero(inside)
+    images[idx[k], ys[k, 0, r, 0], xs[k, 0, 0, c]] = DOT_COLOUR
 
 
 class FastRenderer:
@@ -81,5 +88,5 @@ class FastRenderer:
     def render(self, hit=None):
         img = self.base.copy()
         if hit is not None and np.all(np.isfinite(hit)):
-            draw_dot(img, dot_outlines(self.homography[None], np.asarray(hit, float)[None])[0])
+            draw_dots(img[None], dot_outlines(self.homography[None], np.asarray(hit, float)[None]))
         return img
