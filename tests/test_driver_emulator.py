@@ -38,12 +38,13 @@ def telemetry(link, timeout, predicate=lambda t: True):
 
 
 def drive(link, targets, laser, seconds, period=0.02):
-    """Sends commands every `period` s for `seconds`; returns the telemetry received meanwhile."""
+    """Sends joint targets, then LASER, every `period` s for `seconds` (as driver_node does);
+    returns the telemetry received meanwhile."""
     seen = []
-    link.send(P.Laser(laser))
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         link.send(P.JointTargets(targets))
+        link.send(P.Laser(laser))
         next_send = time.monotonic() + period
         while (left := next_send - time.monotonic()) > 0:
             seen += [f.message for f in link.read(left) if f.type == P.TELEMETRY]
@@ -55,7 +56,7 @@ def test_handshake_reports_versions_and_limits(link):
     assert reply.protocol_version == P.PROTOCOL_VERSION
     assert reply.firmware_version[0] >= 1
     assert reply.joint_count == 2
-    assert reply.watchdog_ms == 250
+    assert reply.watchdog_ms == 200
     assert reply.telemetry_period_ms <= 20                      # >= 50 Hz
     pan, tilt = reply.limits
     assert (pan.min, pan.max) == pytest.approx((-math.pi / 2, math.pi / 2))
@@ -90,11 +91,16 @@ def test_motion_is_rate_limited(link):
 
 
 def test_laser_off_within_250_ms_after_commands_stop(link):
+    """The rule: off no later than 250 ms after the last valid joint command. The board trips
+    at 200 ms by its own clock; the 50 ms margin covers the emulator's scheduling on a busy
+    host (a real board ticks every millisecond)."""
     link.handshake()
     seen = drive(link, [0.1, 0.1], True, 0.5)
     assert seen[-1].laser
     link.send(P.JointTargets([0.1, 0.1]))                       # the last command
-    stopped = time.monotonic()
+    seq = link.send(P.Heartbeat())                              # its arrival, by the board's clock
+    reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY and f.message.host_seq == seq, 1.0)
+    assert reply is not None
     last_on = None
     while True:
         t = telemetry(link, 1.0)
@@ -102,15 +108,49 @@ def test_laser_off_within_250_ms_after_commands_stop(link):
         if not t.laser:
             break
         last_on = t
-    off_after = time.monotonic() - stopped
-    # The board trips 250 ms after the last command and reports it at once; the margin is
-    # the command's and the report's time on a 115200 baud line (about 6 ms) plus scheduling.
-    assert 0.24 <= off_after <= 0.25 + 0.03, off_after
+    off_after_ms = t.time_ms - reply.message.time_ms
+    assert 200 <= off_after_ms <= 250, off_after_ms
     assert t.faults & P.FAULT_WATCHDOG and t.watchdog_trips == 1
     assert last_on is not None and last_on.laser                 # it did not trip early
     # Held where it was: the next telemetry shows no motion and no laser.
     later = telemetry(link, 1.0)
     assert not later.laser and later.positions == pytest.approx(t.positions, abs=1e-3)
+
+
+def test_laser_frames_alone_never_light_the_beam():
+    """/rlp/laser's frames without joint targets, or with NaN ones, at 20 Hz: refused."""
+    watched = E.BoardEmulator(watch_laser=True).start()
+    try:
+        with BoardLink(watched.port) as link:
+            link.handshake()
+            for targets in (None, [math.nan, 0.0], [0.0, math.inf]):
+                for _ in range(10):
+                    if targets:
+                        link.send(P.JointTargets(targets))
+                    link.send(P.Laser(True))
+                    link.read(0.05)
+            # Every frame refused: 10 LASER alone, then 20 bad targets and their 20 LASERs.
+            t = telemetry(link, 2.0, lambda t: t.rejected >= 50)
+            assert t is not None and t.rejected == 50
+            assert not t.laser and t.faults & P.FAULT_WATCHDOG
+            # A valid target arms it: the same laser frame now lights the beam.
+            link.send(P.JointTargets([0.0, 0.0]))
+            link.send(P.Laser(True))
+            assert telemetry(link, 1.0, lambda t: t.laser) is not None
+        assert [on for _, on, _ in watched.laser_events] == [True]   # never lit before
+    finally:
+        watched.stop()
+
+
+def test_a_nan_target_switches_the_laser_off_at_once(link):
+    link.handshake()
+    assert drive(link, [0.1, 0.1], True, 0.3)[-1].laser
+    link.send(P.JointTargets([math.nan, 0.1]))
+    seq = link.send(P.Heartbeat())
+    reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY and f.message.host_seq == seq, 1.0)
+    # The first telemetry after the NaN frame's arrival shows the laser off, long before a trip.
+    t = telemetry(link, 1.0, lambda t: t.time_ms >= reply.message.time_ms)
+    assert not t.laser and t.watchdog_trips == 0
 
 
 def test_laser_stays_off_until_a_fresh_laser_command(link):

@@ -62,7 +62,8 @@ class Probe:
         self.laser_pub.publish(Bool(data=on))
 
     def spin_commanding(self, predicate, timeout, positions, laser=None, period=0.05):
-        """Spins, commanding at 20 Hz as policy_node does, until predicate() or the deadline."""
+        """Spins, commanding at 20 Hz as policy_node does, until predicate() or the deadline.
+        positions None: no joint command, only /rlp/laser."""
         deadline = time.monotonic() + timeout
         next_send = 0.0
         while not predicate():
@@ -70,7 +71,8 @@ class Probe:
             if now > deadline:
                 pytest.fail(f'condition not reached within {timeout} s')
             if now >= next_send:
-                self.command(positions)
+                if positions is not None:
+                    self.command(positions)
                 if laser is not None:
                     self.laser(laser)
                 next_send = now + period
@@ -121,9 +123,10 @@ def test_diagnostics_report_link_versions_and_counters(context, executor, board)
 
     spin_until(executor, up_with_values, timeout=5.0)
     values = up_with_values()
-    assert values['firmware_version'] == '1.0.0' and values['board_protocol_version'] == '1'
+    assert values['firmware_version'] == '1.1.0' and values['board_protocol_version'] == '1'
     for key in ('host_crc_errors', 'host_framing_errors', 'board_framing_errors', 'board_seq_gaps',
-                'watchdog_trips', 'reconnects', 'rejected_commands'):
+                'watchdog_trips', 'reconnects', 'rejected_commands', 'host_watchdog_trips',
+                'laser_resends', 'laser_mismatch_faults', 'bad_telemetry', 'laser_wanted'):
         assert key in values
     assert probe.diagnostics[-1].status[0].hardware_id == str(board.port)
 
@@ -146,17 +149,86 @@ def test_bad_commands_rejected_or_clamped_and_the_node_keeps_running(context, ex
     assert driver.telemetry.rejected == 0                      # nothing bad reached the board
 
 
-def test_laser_off_within_250_ms_after_commands_stop(context, executor, board):
+@pytest.fixture()
+def watched_board():
+    """The emulator, logging its laser output: the ground truth of what the beam did."""
+    emu = BoardEmulator(watch_laser=True).start()
+    yield emu
+    emu.stop()
+
+
+def light_up(probe, driver, board):
+    probe.spin_commanding(lambda: board.laser and driver.telemetry is not None and driver.telemetry.laser,
+                          5.0, [0.0, 0.0], laser=True)
+
+
+def test_laser_off_within_250_ms_after_commands_stop(context, executor, watched_board):
+    """The rule: off no later than 250 ms after the last valid command. The driver trips at
+    200 ms and tells the board at once (the board would trip at 200 ms by itself too)."""
     probe = Probe(context, executor)
-    driver = start_driver(context, executor, board.port)
+    driver = start_driver(context, executor, watched_board.port)
     wait_linked(probe, driver)
-    probe.spin_commanding(lambda: driver.telemetry is not None and driver.telemetry.laser, 5.0,
-                          [0.0, 0.0], laser=True)
+    light_up(probe, driver, watched_board)
     probe.command([0.0, 0.0])
     stopped = time.monotonic()
-    spin_until(executor, lambda: not driver.telemetry.laser, timeout=2.0)
-    # 250 ms, plus the time to get the last command and the report across the 115200 baud line.
-    assert time.monotonic() - stopped <= 0.25 + 0.05
+    # /rlp/laser true goes on at 20 Hz: it must not keep the beam on.
+    probe.spin_commanding(lambda: not watched_board.laser, 2.0, None, laser=True)
+    off_at = watched_board.laser_events[-1][0]
+    assert 0.2 <= off_at - stopped <= 0.25, off_at - stopped
+    assert driver.gate.trips == 1
+
+
+def test_laser_topic_alone_or_with_nan_commands_never_lights_the_board(context, executor, watched_board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, watched_board.port)
+    wait_linked(probe, driver)
+    # /rlp/laser true at 20 Hz and no joint command: 20 requests reach the driver.
+    requests = []
+    probe.node.create_subscription(Bool, '/rlp/laser', requests.append, 50)
+    probe.spin_commanding(lambda: len(requests) >= 20, 5.0, None, laser=True)
+    # Then with NaN and inf joint commands, all rejected.
+    probe.spin_commanding(lambda: driver.counts['rejected_commands'] >= 20, 5.0, [math.nan, 0.0], laser=True)
+    probe.spin_commanding(lambda: driver.counts['rejected_commands'] >= 40, 5.0, [0.0, math.inf], laser=True)
+    seen = len(probe.joint_states)
+    spin_until(executor, lambda: len(probe.joint_states) > seen + 2)      # telemetry after all that
+    assert watched_board.laser_events == [] and not driver.telemetry.laser
+    assert driver.telemetry.rejected == 0             # nothing bad, no LASER on, reached the board
+
+    def diagnostics_laser():
+        values = {kv.key: kv.value for kv in probe.diagnostics[-1].status[0].values} if probe.diagnostics else {}
+        return values.get('laser')
+    probe.spin_commanding(lambda: diagnostics_laser() == 'off' and len(probe.diagnostics) >= 2,
+                          5.0, [0.0, math.inf], laser=True)
+    # Valid commands with the same requests light it: the test could have seen a beam.
+    light_up(probe, driver, watched_board)
+
+
+def test_a_nan_command_mid_episode_switches_the_board_laser_off_at_once(context, executor, watched_board):
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, watched_board.port)
+    wait_linked(probe, driver)
+    light_up(probe, driver, watched_board)
+    bad_from = time.monotonic()
+    probe.spin_commanding(lambda: not watched_board.laser, 2.0, [math.nan, 0.0], laser=True)
+    # Well inside one watchdog period: the driver switches it off on the first bad command.
+    assert watched_board.laser_events[-1][0] - bad_from < 0.2
+    assert driver.gate.trips == 0 and driver.counts['rejected_commands'] >= 1
+
+
+def test_nan_telemetry_is_dropped_and_counted(context, executor):
+    """A board (a pty peer) that reports NaN joints: never republished on /joint_states."""
+    board = ScriptedBoard(positions=[math.nan, 0.0])
+    try:
+        probe = Probe(context, executor)
+        driver = start_driver(context, executor, board.port)
+        spin_until(executor, lambda: driver.counts['bad_telemetry'] >= 5, timeout=10.0)
+        board.positions = [0.1, 0.2]
+        spin_until(executor, lambda: probe.joint_states, timeout=5.0)
+        assert all(all(math.isfinite(v) for v in m.position) for m in probe.joint_states)
+    finally:
+        executor.remove_node(driver)
+        driver.destroy_node()
+        board.stop()
 
 
 def test_unplug_and_replug_reconnects_with_the_laser_off(context, executor, board):
@@ -210,10 +282,33 @@ def test_faulty_line_keeps_commands_flowing_and_counters_rising(context, executo
         assert t.crc_errors + t.framing_errors > 0
 
 
-class OtherVersionBoard:
-    """A pty that answers HELLO as a board speaking protocol version 2 would."""
+def test_a_lost_laser_off_is_resent_until_the_board_agrees(context, executor, watched_board):
+    """1 % drops and 1 % flips on the line, and each trial's LASER off frame lost for sure:
+    the driver sees the board's laser bit still on in telemetry and resends (every 40 ms at
+    most), so the beam is off well inside 250 ms of the request, while commands keep flowing."""
+    with FaultyLine(watched_board.pty, drop=0.01, flip=0.01, seed=11) as line:
+        probe = Probe(context, executor)
+        driver = start_driver(context, executor, line.port, handshake_timeout_s=0.6)
+        wait_linked(probe, driver)
+        delays = []
+        for trial in range(6):
+            light_up(probe, driver, watched_board)
+            line.drop_host_frames(1, lambda m: isinstance(m, P.Laser) and not m.on)
+            probe.laser(False)
+            asked = time.monotonic()
+            probe.spin_commanding(lambda: not watched_board.laser, 3.0, [0.0, 0.0])
+            delays.append(watched_board.laser_events[-1][0] - asked)
+        assert line.frames_dropped == 6                  # every first LASER off was lost
+        assert driver.gate.resends >= 6
+        assert max(delays) <= 0.25, delays
 
-    def __init__(self):
+
+class ScriptedBoard:
+    """A pty peer speaking the protocol from Python: answers HELLO as a board of protocol
+    `version` would and, once greeted, sends TELEMETRY with `positions` every 20 ms."""
+
+    def __init__(self, version=P.PROTOCOL_VERSION, positions=None):
+        self.version, self.positions = version, positions
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
         self.port = os.ttyname(self.slave)
@@ -221,14 +316,26 @@ class OtherVersionBoard:
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
+    def _hello_reply(self):
+        if self.version != P.PROTOCOL_VERSION:
+            return P.encode_frame(P.Heartbeat(), 0, version=self.version)
+        limits = [P.JointLimit(-1.5, 1.5, 3.0), P.JointLimit(-1.0, 0.75, 3.0)]
+        return P.encode_frame(P.HelloReply(P.PROTOCOL_VERSION, (1, 1, 0), 20, 200, limits), 0)
+
     def _run(self):
         import select
         decoder = P.StreamDecoder()
+        greeted, seq = False, 1
         while not self._stop.is_set():
-            if select.select([self.master], [], [], 0.05)[0]:
+            if select.select([self.master], [], [], 0.02)[0]:
                 for frame in decoder.feed(os.read(self.master, 1024)):
                     if frame.type == P.HELLO:
-                        os.write(self.master, P.encode_frame(P.Heartbeat(), 0, version=2))
+                        os.write(self.master, self._hello_reply())
+                        greeted = True
+            if greeted and self.positions is not None:
+                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), False, 0, 0)
+                os.write(self.master, P.encode_frame(t, seq % 256))
+                seq += 1
 
     def stop(self):
         self._stop.set()
@@ -238,7 +345,7 @@ class OtherVersionBoard:
 
 
 def test_version_mismatch_is_a_clear_error(context, executor, capfd):
-    board = OtherVersionBoard()
+    board = ScriptedBoard(version=2)
     try:
         driver = start_driver(context, executor, board.port)
         spin_until(executor, lambda: driver.status == 'version mismatch', timeout=5.0)

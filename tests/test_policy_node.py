@@ -225,6 +225,64 @@ def test_bad_images_are_skipped_and_counted(context, executor):
     assert node.dropped == {'size': 1, 'encoding': 1, 'data': 1}
 
 
+def nan_joints(stamp):
+    joints = JointState(name=['pan_joint', 'tilt_joint'], position=[float('nan'), 0.1])
+    joints.header.stamp = Time(sec=stamp)
+    return joints
+
+
+def test_nan_joint_states_at_an_episode_start_wait_for_good_ones(context, executor):
+    """Never a NaN command, never the laser on, until /joint_states are valid again."""
+    plant = Plant(executor)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.start()
+    for stamp in (1, 2, 3):                 # each frame's joints are NaN, its image is fine
+        plant.joint_pub.publish(nan_joints(stamp))
+        msg = image_msgs.encode(plant.image, Header())
+        msg.header.stamp = Time(sec=stamp)
+        plant.image_pub.publish(msg)
+    spin_until(executor, lambda: node.unsafe['joint_states'] == 3 and node._held is not None
+               and node._held.header.stamp.sec == 3)
+    assert not plant.commands and True not in plant.lasers and node.frames == 0
+    plant.stamp = 3
+    plant.send()                            # valid joints (stamp 4): the episode begins
+    command = plant.wait_command(1)
+    assert np.all(np.isfinite(command.position))
+    np.testing.assert_allclose([plant.targets[0].point.x, plant.targets[0].point.y,
+                                plant.targets[0].point.z],
+                               initial_target(plant.out.joints[0]), atol=1e-9)
+
+
+def test_nan_weights_switch_the_laser_off_every_frame(context, executor):
+    """The real network with NaN weights: no command and /rlp/laser false for each frame."""
+    import torch
+    plant = Plant(executor)
+    node = PolicyNode(context=context)                  # the shipped model
+    executor.add_node(node)
+    with torch.no_grad():
+        for param in node.policy.actor.agent.parameters():
+            param.fill_(float('nan'))
+    plant.connect()
+    plant.start()
+    for frame in range(1, 4):
+        plant.send()
+        spin_until(executor, lambda: node.unsafe['action'] == frame and plant.lasers.count(False) >= frame)
+    assert not plant.commands and True not in plant.lasers and node.frames == 3
+
+
+def test_nan_weights_in_a_checkpoint_are_refused_at_load(context, tmp_path):
+    import torch
+    from rlp_policy_pkg.policies import default_model_path
+    ckpt = torch.load(default_model_path(), map_location='cpu', weights_only=True)
+    name = next(k for k, v in ckpt['model'].items() if v.is_floating_point())
+    ckpt['model'][name] = torch.full_like(ckpt['model'][name], float('nan'))
+    torch.save(ckpt, tmp_path / 'nan.pt')
+    with pytest.raises(ValueError, match='non-finite values in'):
+        PolicyNode(context=context, parameter_overrides=[
+            Parameter('policy', value='rl'), Parameter('model', value=str(tmp_path / 'nan.pt'))])
+
+
 def test_missing_model_is_a_one_line_error(context, tmp_path):
     with pytest.raises(ValueError, match='model not found'):
         PolicyNode(context=context, parameter_overrides=[

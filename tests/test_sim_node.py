@@ -17,7 +17,7 @@ from rclpy_helpers import spin_until
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 
 from rlp_sim_pkg import kinematics as K  # noqa: E402
-from rlp_sim_pkg.sim_node import EPISODE_QOS, SimNode  # noqa: E402
+from rlp_sim_pkg.sim_node import EPISODE_QOS, WATCHDOG_FRAMES, SimNode  # noqa: E402
 
 NAMES = ['pan_joint', 'tilt_joint']
 
@@ -53,6 +53,21 @@ class Probe:
     def laser(self, on):
         self.laser_pub.publish(Bool(data=bool(on)))
 
+    def spin_commanding(self, predicate, positions, laser=True, timeout=10.0, names=NAMES):
+        """Answers every new camera frame with a command and /rlp/laser, as policy_node does,
+        until predicate()."""
+        answered = [len(self.images) - 1]
+
+        def answer_then_check():
+            if len(self.images) > answered[0]:
+                answered[0] = len(self.images)
+                if positions is not None:
+                    self.command(positions, names)
+                if laser is not None:
+                    self.laser(laser)
+            return predicate()
+        spin_until(self.executor, answer_then_check, timeout)
+
     def fresh_images(self, count=3, timeout=10.0):
         """Wait for `count` new images; return the last (published after anything before)."""
         n = len(self.images)
@@ -83,34 +98,67 @@ def dot_pixel(img):
 def test_command_moves_joints_and_the_dot_goes_where_ik_says(sim):
     node, probe = sim
     scene = node.world.scene
-    probe.laser(True)
     for xy in ([0.1, -0.1], [-0.12, 0.05]):
         target = scene.plane_to_world(np.array(xy))
         pan, tilt = K.inverse(K.world_to_base(target, scene.base_position, scene.base_yaw))
-        probe.command([pan, tilt])
 
         def arrived():
             return probe.joints and np.allclose(probe.joints[-1].position, [pan, tilt], atol=1e-4)
-        spin_until(probe.executor, arrived, 10)
-        img = probe.fresh_images()
+        probe.spin_commanding(arrived, [pan, tilt])
+        seen = len(probe.images)
+        probe.spin_commanding(lambda: len(probe.images) >= seen + 3, [pan, tilt])
         uv, _ = scene.project(target)
-        assert np.linalg.norm(dot_pixel(img) - uv) < 1.5
+        assert np.linalg.norm(dot_pixel(as_array(probe.images[-1])) - uv) < 1.5
     js = probe.joints[-1]
     assert list(js.name) == NAMES and len(js.velocity) == 2
     # beyond the limits: clamped
-    probe.command([3.0, -3.0])
-    spin_until(probe.executor, lambda: np.allclose(
-        probe.joints[-1].position, [K.PAN_LIMITS[1], K.TILT_LIMITS[0]], atol=1e-3), 10)
+    probe.spin_commanding(lambda: np.allclose(
+        probe.joints[-1].position, [K.PAN_LIMITS[1], K.TILT_LIMITS[0]], atol=1e-3), [3.0, -3.0])
     assert all(K.within_limits(*m.position) for m in probe.joints)
+
+
+def lit(probe):
+    return red(as_array(probe.images[-1])).any()
 
 
 def test_laser_off_gives_no_red_pixels(sim):
     node, probe = sim
-    probe.laser(True)
-    spin_until(probe.executor, lambda: red(as_array(probe.images[-1])).any(), 10)
-    probe.laser(False)
-    spin_until(probe.executor, lambda: not red(as_array(probe.images[-1])).any(), 10)
-    assert not red(probe.fresh_images()).any()
+    here = list(probe.joints[-1].position)
+    probe.spin_commanding(lambda: lit(probe), here, laser=True)
+    probe.spin_commanding(lambda: not lit(probe), here, laser=False)
+    seen = len(probe.images)
+    probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=False)
+    assert not any(red(as_array(m)).any() for m in probe.images[seen:])
+
+
+def test_laser_true_alone_or_with_bad_commands_never_lights_the_dot(sim):
+    """The safety rule (docs/safety.md), as on the board: /rlp/laser alone keeps nothing lit."""
+    node, probe = sim
+    start = len(probe.images)
+    for positions in (None, [math.nan, 0.0], [0.0, math.inf]):
+        seen = len(probe.images)
+        probe.spin_commanding(lambda: len(probe.images) >= seen + 10, positions, laser=True)
+    assert not any(red(as_array(m)).any() for m in probe.images[start:])
+    # The same scene lights up as soon as valid commands come with the requests.
+    probe.spin_commanding(lambda: lit(probe), list(probe.joints[-1].position), laser=True)
+
+
+def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
+    """Frame n's command keeps the dot in frames n+1 .. n+3; frame n+4 is dark: 200 ms of
+    simulated time, inside the 250 ms rule. The laser request goes on; commands stop."""
+    node, probe = sim
+    here = list(probe.joints[-1].position)
+    probe.spin_commanding(lambda: lit(probe), here, laser=True)
+    seen = len(probe.images)
+    probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=True)
+    after = len(probe.images)          # the last command answered frame after - 1 (or later)
+    probe.spin_commanding(lambda: len(probe.images) >= after + 12, None, laser=True)
+    dots = [bool(red(as_array(m)).any()) for m in probe.images[after:]]
+    # Lit for at most WATCHDOG_FRAMES frames (one more if the command came in a frame late),
+    # then dark for good, though /rlp/laser true still arrives every frame.
+    assert not any(dots[WATCHDOG_FRAMES:]), dots
+    assert node.watchdog_trips == 1
+    probe.spin_commanding(lambda: lit(probe), here, laser=True)     # fresh commands relight it
 
 
 def test_start_with_a_seed_reproduces_the_first_image(sim):
@@ -166,12 +214,15 @@ def test_bad_commands_are_ignored_and_the_node_keeps_publishing(sim):
     node, probe = sim
     before = list(probe.joints[-1].position)
     for names, positions in [(['pan_joint', 'elbow'], [0.1, 0.1]), (NAMES, [0.1]),
+                             (['pan_joint'], [0.2]), (['pan_joint', 'pan_joint'], [0.1, 0.1]),
                              (NAMES, [math.nan, 0.0]), (NAMES, [0.0, math.inf]), ([], [])]:
         probe.command(positions, names)
     probe.fresh_images(count=5)
     assert np.allclose(probe.joints[-1].position, before, atol=1e-3)
-    probe.command([0.2], ['pan_joint'])                       # a good one still works
-    spin_until(probe.executor, lambda: abs(probe.joints[-1].position[0] - 0.2) < 1e-4, 10)
+    probe.command([0.2, 0.1], ['tilt_joint', 'pan_joint'])   # a good one still works
+    spin_until(probe.executor, lambda: np.allclose(probe.joints[-1].position, [0.1, 0.2], atol=1e-4))
+    probe.command([0.0, 0.0], [])                            # positions in joint order
+    spin_until(probe.executor, lambda: np.allclose(probe.joints[-1].position, [0.0, 0.0], atol=1e-4))
 
 
 def test_bad_parameter_changes_are_refused_with_a_reason(sim):

@@ -11,9 +11,12 @@
 
 All serial work happens in one timer callback, without blocking: the link goes
 down -> connecting (HELLO sent, waiting for the reply) -> up, and back to down with a
-growing backoff when the port vanishes or the board falls silent. The laser is off after
-every (re)connect until a fresh /rlp/laser true arrives, and the driver switches it off
-itself when commands stop for watchdog_ms, as the board does.
+growing backoff when the port vanishes or the board falls silent.
+
+The laser follows the safety rule (docs/safety.md, laser_gate.py): /rlp/laser true lights it
+only while valid joint commands keep arriving within watchdog_ms; a bad command, a stale
+one or a (re)connect switches it off, and the driver resends LASER frames until the board's
+telemetry agrees. Telemetry with NaN/inf values is dropped and counted.
 """
 import math
 import sys
@@ -30,9 +33,11 @@ from std_srvs.srv import Trigger
 
 from . import protocol as P
 from .commands import BadCommand, joint_targets
+from .laser_gate import LaserGate
 from .serial_link import BoardLink, LinkError
 
 DOWN, CONNECTING, UP = 'down', 'connecting', 'up'
+FAULT_REPORT_S = 5.0       # /diagnostics reports a laser fault as ERROR this long after it
 # /rlp/episode: latched, so a node that joins late still learns the current episode.
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -66,7 +71,7 @@ class DriverNode(Node):
         self.joint_names = list(self.declare_parameter('joint_names', ['pan_joint', 'tilt_joint']).value)
         mins = list(self.declare_parameter('joint_min', [-math.pi / 2, -math.pi / 3]).value)
         maxs = list(self.declare_parameter('joint_max', [math.pi / 2, math.pi / 4]).value)
-        self.watchdog_s = self.declare_parameter('watchdog_ms', 250).value / 1000.0
+        self.watchdog_s = self.declare_parameter('watchdog_ms', 200).value / 1000.0
         self.backoff_min_s = self.declare_parameter('reconnect_min_s', 0.25).value
         self.backoff_max_s = self.declare_parameter('reconnect_max_s', 4.0).value
         self.handshake_timeout_s = self.declare_parameter('handshake_timeout_s', 1.5).value
@@ -74,7 +79,10 @@ class DriverNode(Node):
         poll_hz = self.declare_parameter('poll_hz', 200.0).value
         if not (len(mins) == len(maxs) == len(self.joint_names)) or any(lo > hi for lo, hi in zip(mins, maxs)):
             raise ValueError(f'joint_min/joint_max need one value per joint in {self.joint_names}, min <= max')
+        if not 0.0 < self.watchdog_s <= 1.0:
+            raise ValueError(f'watchdog_ms must be in (0, 1000], got {self.watchdog_s * 1000:g}')
         self.limits = list(zip(mins, maxs))
+        self.gate = LaserGate(self.watchdog_s)
 
         self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -97,32 +105,50 @@ class DriverNode(Node):
         self.hello_attempts = 0
         self.hello_sent_at = 0.0
         self.last_rx = 0.0
-        self.last_command = -math.inf      # when the last valid command arrived from ROS
-        self.laser_on = False              # what we last told the board
         self.counts = {'reconnects': 0, 'rejected_commands': 0, 'clamped_commands': 0,
-                       'host_watchdog_trips': 0, 'board_errors': 0}
+                       'withheld_commands': 0, 'board_errors': 0, 'bad_telemetry': 0}
         self.get_logger().info(f'driving the board on {self.port} at {self.baud} baud')
 
     # --- commands from ROS ---------------------------------------------------------
 
     def on_joint_command(self, msg):
+        now = time.monotonic()
         limits = self._effective_limits()
         try:
             targets, clamped = joint_targets(list(msg.name), list(msg.position), self.joint_names, limits)
         except BadCommand as e:
             self.counts['rejected_commands'] += 1
-            self.log.warning('rejected', f'joint command rejected: {e}')
+            self.log.warning('rejected', f'joint command rejected, laser off: {e}')
+            self.gate.reject()
+            self._update_laser(now)
             return
         if clamped:
             self.counts['clamped_commands'] += 1
             self.log.warning('clamped', f'joint command clamped: {"; ".join(clamped)}')
-        self.last_command = time.monotonic()
-        self._send(P.JointTargets(targets))
+        if self.gate.holding:
+            self.counts['withheld_commands'] += 1
+            self.log.warning('withheld', f'joint command withheld: {self.gate.fault}')
+        elif self._send(P.JointTargets(targets)):
+            self.gate.command(now)
+        self._update_laser(now)
 
     def on_laser(self, msg):
-        self.last_command = time.monotonic()
-        if self._send(P.Laser(bool(msg.data))):
-            self.laser_on = bool(msg.data)
+        now = time.monotonic()
+        self.gate.request(bool(msg.data), now)
+        self._update_laser(now)
+
+    def _update_laser(self, now):
+        """Sends the LASER frame the safety rule asks for, if any (laser_gate.py)."""
+        if self.state != UP:
+            return
+        trips, faults = self.gate.trips, self.gate.mismatch_faults
+        frame = self.gate.step(now)
+        if self.gate.trips > trips:
+            self.log.warning('watchdog', f'no valid joint command for {self.watchdog_s * 1000:.0f} ms: laser off')
+        if self.gate.mismatch_faults > faults:
+            self.get_logger().error(f'laser: {self.gate.last_fault}')
+        if frame is not None:
+            self._send(P.Laser(frame))
 
     def on_start(self, request, response):
         # The real scene needs no reset; the stamp tells perception which frames are new.
@@ -173,12 +199,8 @@ class DriverNode(Node):
         elif self.state == UP:
             if now - self.last_rx > self.silence_timeout_s:
                 self._link_down(f'no telemetry for {self.silence_timeout_s:.2f} s')
-            elif self.laser_on and now - self.last_command > self.watchdog_s:
-                # Commands stopped: switch off here too, not only on the board.
-                self.counts['host_watchdog_trips'] += 1
-                if self._send(P.Laser(False)):
-                    self.laser_on = False
-                self.log.warning('watchdog', f'no command for {self.watchdog_s * 1000:.0f} ms: laser off')
+            else:
+                self._update_laser(now)     # the host's watchdog, and resends
 
     def _connect(self, now):
         try:
@@ -216,7 +238,13 @@ class DriverNode(Node):
         if isinstance(message, P.HelloReply) and self.state == CONNECTING:
             self._handshake_done(message)
         elif isinstance(message, P.Telemetry) and self.state == UP:
+            if not all(math.isfinite(v) for v in (*message.positions, *message.velocities)):
+                self.counts['bad_telemetry'] += 1
+                self.log.warning('telemetry', f'telemetry dropped: non-finite joint values '
+                                 f'{message.positions} {message.velocities}')
+                return
             self.telemetry = message
+            self.gate.telemetry(message.laser, now)
             self._publish_joint_states(message)
         elif isinstance(message, P.ErrorReport):
             self.counts['board_errors'] += 1
@@ -242,9 +270,8 @@ class DriverNode(Node):
         self.backoff_s = self.backoff_min_s
         self.counts['reconnects'] += 1
         # Fail safe after every (re)connect: laser off until a fresh command asks again.
-        self.laser_on = False
-        self.last_command = -math.inf
-        self._send(P.Laser(False))
+        self.gate.reset()
+        self._update_laser(time.monotonic())
         v = '.'.join(map(str, hello.firmware_version))
         self.get_logger().info(f'board on {self.port}: protocol {hello.protocol_version}, firmware {v}, '
                                f'{hello.joint_count} joints, telemetry every {hello.telemetry_period_ms} ms')
@@ -253,7 +280,7 @@ class DriverNode(Node):
         self.link.close()
         if self.state == UP:
             self.get_logger().warning(f'board link lost: {reason}')
-        self.laser_on = False
+        self.gate.reset()
         self.telemetry = None
         self._retry_later(reason)
 
@@ -280,15 +307,20 @@ class DriverNode(Node):
         status.name = 'rlp_driver: board link'
         status.hardware_id = self.port
         t = self.telemetry
+        now = time.monotonic()
+        recent_fault = now - self.gate.last_fault_at < FAULT_REPORT_S
         if self.state != UP:
             status.level = DiagnosticStatus.ERROR
             status.message = f'link {self.state}: {self.status}'
+        elif self.gate.fault or recent_fault:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f'connected, laser fault: {self.gate.fault or self.gate.last_fault}'
         elif t is not None and t.faults & P.FAULT_WATCHDOG:
             status.level = DiagnosticStatus.OK
             status.message = 'connected, idle (board watchdog holding, laser off)'
         else:
             status.level = DiagnosticStatus.OK
-            status.message = 'connected'
+            status.message = f'connected, laser {"on" if t is not None and t.laser else "off"}'
         values = {
             'link': self.state,
             'port': self.port,
@@ -300,6 +332,10 @@ class DriverNode(Node):
             'host_framing_errors': self.link.decoder.framing_errors,
             'host_rejected_frames': self.link.decoder.rejected,
             **self.counts,
+            'laser_wanted': 'on' if self.gate.wanted(now) else 'off',
+            'host_watchdog_trips': self.gate.trips,
+            'laser_resends': self.gate.resends,
+            'laser_mismatch_faults': self.gate.mismatch_faults,
         }
         if t is not None:
             values.update({

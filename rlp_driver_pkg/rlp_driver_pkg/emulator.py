@@ -5,9 +5,11 @@ child process for tests and benchmarks.
 """
 import os
 import pathlib
+import re
 import select
 import subprocess
 import sys
+import threading
 import time
 
 ENV_VAR = 'RLP_BOARD_EMULATOR'
@@ -46,14 +48,29 @@ def main(argv=None):
     os.execv(binary, [binary, *args])
 
 
-class BoardEmulator:
-    """The emulator as a child process; `port` is the pty (or the --link path) to open."""
+LASER_LINE = re.compile(rb'laser (on|off) at (\d+) ms')
 
-    def __init__(self, *args, link=None):
-        self.args = list(args)
+
+class BoardEmulator:
+    """The emulator as a child process; `port` is the pty (or the --link path) to open.
+
+    watch_laser=True runs it with -v and records every change of its laser output, the
+    ground truth for safety tests: `laser_events` holds (host monotonic s, on, board ms).
+    """
+
+    def __init__(self, *args, link=None, watch_laser=False):
+        self.args = list(args) + (['-v'] if watch_laser else [])
         self.link = str(link) if link else None
+        self.watch_laser = watch_laser
+        self.laser_events = []
         self.proc = None
         self.pty = None
+        self._watcher = None
+
+    @property
+    def laser(self):
+        """The emulated laser output now (as far as its log has been read)."""
+        return bool(self.laser_events) and self.laser_events[-1][1]
 
     @property
     def port(self):
@@ -61,9 +78,21 @@ class BoardEmulator:
 
     def start(self, timeout=5.0):
         cmd = [find_binary(), *self.args] + (['--link', self.link] if self.link else [])
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL)
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE if self.watch_laser else None)
         self.pty = self._first_line(timeout)
+        if self.watch_laser:
+            self._watcher = threading.Thread(target=self._watch, name='laser-log', daemon=True)
+            self._watcher.start()
         return self
+
+    def _watch(self):
+        for line in self.proc.stderr:
+            match = LASER_LINE.search(line)
+            if match:
+                self.laser_events.append((time.monotonic(), match[1] == b'on', int(match[2])))
+            else:
+                sys.stderr.buffer.write(line)
 
     def _first_line(self, timeout):
         deadline = time.monotonic() + timeout
@@ -99,6 +128,9 @@ class BoardEmulator:
                 self.proc.kill()
                 self.proc.wait()
         self.proc.stdout.close()
+        if self._watcher:
+            self._watcher.join(2.0)
+            self.proc.stderr.close()
         return self.proc.returncode
 
     def __enter__(self):

@@ -3,13 +3,17 @@
     host --(proxy.port)--> FaultyLine --(board_port)--> board
 
 Each byte passing either way is dropped with probability `drop`, else has one random bit
-flipped with probability `flip`.
+flipped with probability `flip`. On top of that, `drop_host_frames(n, predicate)` drops the
+next n whole host-to-board frames whose message matches (e.g. the next LASER off), so a test
+can lose exactly the frame it is about.
 """
 import os
 import random
 import select
 import threading
 import tty
+
+from . import protocol as P
 
 
 class FaultyLine:
@@ -23,6 +27,10 @@ class FaultyLine:
         self._thread = None
         self.port = None
         self.passed = self.dropped = self.flipped = 0
+        self._lock = threading.Lock()
+        self._frame_drops = []          # [remaining, predicate] for host-to-board frames
+        self._host_partial = b''
+        self.frames_dropped = 0
 
     def start(self):
         self._board = os.open(self.board_port, os.O_RDWR | os.O_NOCTTY)
@@ -48,6 +56,40 @@ class FaultyLine:
             out.append(byte)
         return bytes(out)
 
+    def drop_host_frames(self, count, predicate):
+        """Drops the next `count` host-to-board frames whose decoded message satisfies
+        predicate(message)."""
+        with self._lock:
+            self._frame_drops.append([count, predicate])
+
+    def _host_frames(self, data):
+        """Host-to-board bytes, less the frames chosen by drop_host_frames."""
+        with self._lock:
+            if not self._frame_drops and not self._host_partial:
+                return data
+            out = bytearray()
+            chunks = (self._host_partial + data).split(b'\x00')
+            self._host_partial = chunks.pop()          # no delimiter yet: wait for the rest
+            for stuffed in chunks:
+                if stuffed and self._chosen(stuffed):
+                    self.frames_dropped += 1
+                    continue
+                out += stuffed + b'\x00'
+            return bytes(out)
+
+    def _chosen(self, stuffed):
+        try:
+            message = P.decode_body(stuffed).message
+        except P.ProtocolError:
+            return False
+        for rule in self._frame_drops:
+            if rule[0] > 0 and rule[1](message):
+                rule[0] -= 1
+                if rule[0] == 0:
+                    self._frame_drops.remove(rule)
+                return True
+        return False
+
     def _run(self):
         peer = {self._master: self._board, self._board: self._master}
         while not self._stop.is_set():
@@ -55,6 +97,8 @@ class FaultyLine:
             for fd in ready:
                 try:
                     data = os.read(fd, 4096)
+                    if fd == self._master:
+                        data = self._host_frames(data)
                     if data:
                         os.write(peer[fd], self._mangle(data))
                 except OSError:

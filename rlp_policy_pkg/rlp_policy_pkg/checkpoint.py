@@ -91,6 +91,9 @@ def check_state_dict(path, model_sd, expected_sd, only=None):
         if got != want:
             raise CheckpointError(f'checkpoint {path} does not match the network: {k} has shape '
                                   f'{got}, expected {want}')
+        if model_sd[k].is_floating_point() and not torch.isfinite(model_sd[k]).all():
+            # NaN weights give NaN actions: refuse them here (policy_node also guards its output).
+            raise CheckpointError(f'checkpoint {path} has non-finite values in {k}')
 
 
 def rng_state():

@@ -17,6 +17,11 @@ and IK gives the joint command, all stamped with the image's stamp. After `episo
 images (256) the episode ends and the laser goes off. Images of the wrong encoding or size
 are counted, logged (rate-limited) and skipped.
 
+Safety (docs/safety.md): /rlp/laser true goes out only beside a finite joint command. A bad
+image, a non-finite action or command switches the laser off for that frame (counted in
+`unsafe`, logged rate-limited); /joint_states with NaN/inf positions are ignored, and an
+episode whose start has no good joint states waits for them rather than command NaN.
+
 Parameters: policy ('rl', the default: the trained model; or 'servo', the training-free
 baseline, see results/README.md), model (checkpoint path; '' = the shipped model), device
 ('cpu' or 'cuda'),
@@ -76,6 +81,7 @@ class PolicyNode(Node):
         self.joints_stamp = None     # and its header stamp (ns)
         self._held = None            # an episode's first image, waiting for its joints
         self.dropped = collections.Counter()     # reason -> images skipped
+        self.unsafe = collections.Counter()      # reason -> frames with the laser kept off
         self._last_episode_id = None
         self._episode_stamp = None   # ns; images stamped before it are from the old scene
 
@@ -115,9 +121,15 @@ class PolicyNode(Node):
     def on_joint_states(self, msg):
         names = list(msg.name)
         try:
-            self.joints = np.array([msg.position[names.index(n)] for n in K.JOINT_NAMES])
+            joints = np.array([msg.position[names.index(n)] for n in K.JOINT_NAMES], float)
         except (ValueError, IndexError):
             return                    # not our joints, or no positions
+        if not np.all(np.isfinite(joints)):
+            self.unsafe['joint_states'] += 1
+            self.get_logger().warning(f'ignored /joint_states: non-finite positions {joints.tolist()}',
+                                      throttle_duration_sec=LOG_PERIOD_S)
+            return
+        self.joints = joints
         self.joints_stamp = _ns(msg.header.stamp)
         if self._held is not None and self.joints_stamp >= _ns(self._held.header.stamp):
             held, self._held = self._held, None
@@ -132,8 +144,9 @@ class PolicyNode(Node):
         reason = _bad_image(msg)
         if reason:
             self.dropped[reason.split(':')[0]] += 1
-            self.get_logger().warning(f'skipped a /prr/image: {reason}',
+            self.get_logger().warning(f'skipped a /prr/image, laser off: {reason}',
                                       throttle_duration_sec=LOG_PERIOD_S)
+            self.laser_pub.publish(Bool(data=False))
             return
         obs = np.frombuffer(bytes(msg.data), np.uint8).reshape(
             IMAGE_SIZE, IMAGE_SIZE, 3).transpose(2, 0, 1)[None]
@@ -142,27 +155,40 @@ class PolicyNode(Node):
             # x^d_0 needs the joints of this very frame: the sim stamps /joint_states like
             # the image, but the two topics may arrive in either order. Hold the image for
             # them; a second image (clocks that differ, as on hardware) takes the latest.
+            # With no good joint states at all, wait for them (holding the latest image).
             fresh = self.joints_stamp is not None and \
                 self.joints_stamp >= _ns(msg.header.stamp)
-            if not fresh and self._held is None:
+            if not fresh and (self._held is None or self.joints is None):
+                if self._held is not None:
+                    self.get_logger().warning('episode start waits for valid /joint_states',
+                                              throttle_duration_sec=LOG_PERIOD_S)
                 self._held = msg
                 return
             self._held = None
             self.first = False
-            joints = self.joints
-            if joints is None:
-                self.get_logger().warning('no /joint_states yet: x^d_0 assumes zero joints')
-                joints = np.zeros(2)
-            self.xd = initial_target(joints)
+            self.xd = initial_target(self.joints)
             if self.policy.uses_tau_step:       # an SDC policy first sees the blank tau step
                 self.policy.act(np.zeros_like(obs), _info(True, True))
         action = self.policy.act(obs, _info(start and not self.policy.uses_tau_step, False))[0]
-        self.xd = integrate(self.xd, action)
-        pan, tilt = joint_targets(self.xd)
-        self.publish(msg.header, float(pan), float(tilt))
         self.frames += 1
+        xd = integrate(self.xd, action)
+        pan, tilt = joint_targets(xd)
+        if not np.all(np.isfinite(action)):
+            self.keep_laser_off('action', f'non-finite action {action.tolist()}')
+        elif not np.all(np.isfinite([pan, tilt, *xd])):
+            self.keep_laser_off('command', f'non-finite command {[pan, tilt]} for x^d {xd.tolist()}')
+        else:
+            self.xd = xd
+            self.publish(msg.header, float(pan), float(tilt))
         if self.episode_frames and self.frames >= self.episode_frames:
             self.end_episode()
+
+    def keep_laser_off(self, reason, detail):
+        """This frame gets no command, and the laser goes off (docs/safety.md)."""
+        self.unsafe[reason] += 1
+        self.get_logger().warning(f'laser off for this frame: {detail}',
+                                  throttle_duration_sec=LOG_PERIOD_S)
+        self.laser_pub.publish(Bool(data=False))
 
     def publish(self, header, pan, tilt):
         command = JointState()

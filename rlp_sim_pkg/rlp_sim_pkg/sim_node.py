@@ -1,8 +1,11 @@
 """sim_node: the simulated RLP and camera on the ROS 2 graph (DESIGN.md section 2).
 
 Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame; follows
-/rlp/joint_command (JointState: names + positions, clamped to the joint limits) and
-/rlp/laser (Bool); /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with
+/rlp/joint_command (JointState: both joints by name, or two positions in joint order; clamped
+to the joint limits) and /rlp/laser (Bool) under the board's safety rule (docs/safety.md):
+the simulated laser is on only while valid commands keep coming within the watchdog period
+(WATCHDOG_FRAMES frames of simulated time, 200 ms); a bad or stale command switches it off
+until a new /rlp/laser true follows fresh commands. /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with
 the current parameters and the `seed` parameter if it was set since the last start, else
 the previous episode's seed + 1. After the reset it publishes /rlp/episode
 (std_msgs/Header: stamp = now, frame_id = the episode number 1, 2, ...; reliable,
@@ -33,6 +36,10 @@ from . import patterns as P
 from .world import RENDERERS, World
 
 MAX_IMAGE_SIDE = 1024
+FRAME_S = 0.05           # simulated time per frame (20 Hz control)
+# The board's 200 ms watchdog, counted in simulated frames so that it holds at any `rate`:
+# a command answering frame n keeps the laser on in frames n+1 .. n+3, frame n+4 is dark.
+WATCHDOG_FRAMES = 4
 # /rlp/episode: latched, so a node that joins late still learns the current episode.
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -88,6 +95,12 @@ class SimNode(Node):
 
         self.world = None
         self.episode = 0            # /rlp/start calls so far; the scene at start-up is episode 0
+        self.frames = 0             # frames published so far: the simulated clock
+        self.laser_requested = False
+        self.laser_requested_at = -math.inf    # in frames, like the two below
+        self.last_command = -math.inf          # the frame a valid command answered
+        self.laser_lit = False                 # the laser in the last frame
+        self.watchdog_trips = 0
         self._new_episode()
         self.timer = None
         self._start_timer(self.get_parameter('rate').value)
@@ -113,7 +126,7 @@ class SimNode(Node):
         self._seed_given = False
         self.frame = self.world.reset(self._episode_seed, float(par['tau']), par['pattern'])
         self.targets = self.frame.joints.copy()
-        self.laser = False
+        self.laser_requested = self.laser_lit = False
         return par
 
     def _on_start(self, request, response):
@@ -152,28 +165,41 @@ class SimNode(Node):
 
     # ---- commands -----------------------------------------------------------------------
     def _on_command(self, msg):
-        names, positions = list(msg.name), list(msg.position)
-        reason = None
-        if not names or len(names) != len(positions):
-            reason = f'{len(names)} names but {len(positions)} positions'
-        elif set(names) - set(K.JOINT_NAMES) or len(set(names)) != len(names):
-            reason = f'joint names must be distinct and among {list(K.JOINT_NAMES)}, got {names}'
-        elif not all(math.isfinite(v) for v in positions):
-            reason = f'non-finite position in {positions}'
-        if reason:
-            self.get_logger().warning(f'ignored /rlp/joint_command: {reason}',
+        try:
+            targets = command_targets(list(msg.name), list(msg.position))
+        except ValueError as e:
+            self.get_logger().warning(f'ignored /rlp/joint_command, laser off: {e}',
                                       throttle_duration_sec=2.0)
+            self.laser_requested = False
+            self.last_command = -math.inf
             return
-        for name, value in zip(names, positions):
-            self.targets[K.JOINT_NAMES.index(name)] = value
-        self.targets = np.array(K.clip_to_limits(*self.targets))
+        self.targets = np.array(K.clip_to_limits(*targets))
+        self.last_command = self.frames
 
     def _on_laser(self, msg):
-        self.laser = bool(msg.data)
+        self.laser_requested = bool(msg.data)
+        self.laser_requested_at = self.frames
+
+    def laser_on(self):
+        """The safety rule for the next frame (as the board's watchdog, laser_gate.py)."""
+        now = self.frames + 1
+        armed = now - self.last_command < WATCHDOG_FRAMES
+        if self.laser_requested and not armed:
+            if self.laser_lit:
+                self.laser_requested = False
+                self.watchdog_trips += 1
+                self.get_logger().warning(
+                    f'no valid /rlp/joint_command for {WATCHDOG_FRAMES * FRAME_S * 1000:.0f} ms '
+                    'of simulated time: laser off', throttle_duration_sec=2.0)
+            elif now - self.laser_requested_at >= WATCHDOG_FRAMES:
+                self.laser_requested = False
+        self.laser_lit = self.laser_requested and armed
+        return self.laser_lit
 
     # ---- frames -------------------------------------------------------------------------
     def _tick(self):
-        self.frame = self.world.step(self.targets, self.laser)
+        self.frame = self.world.step(self.targets, self.laser_on())
+        self.frames += 1
         stamp = self.get_clock().now().to_msg()
         img = self.frame.image
         msg = Image()
@@ -197,6 +223,21 @@ class SimNode(Node):
             self.world.close()
             self.world = None
         super().destroy_node()
+
+
+def command_targets(names, positions):
+    """(pan, tilt) of a /rlp/joint_command, as the driver reads one; ValueError says why not."""
+    if names:
+        if len(names) != len(positions) or len(set(names)) != len(names):
+            raise ValueError(f'{len(names)} names (distinct?) but {len(positions)} positions')
+        if set(names) != set(K.JOINT_NAMES):
+            raise ValueError(f'joint names must be {list(K.JOINT_NAMES)}, got {names}')
+        positions = [positions[names.index(n)] for n in K.JOINT_NAMES]
+    elif len(positions) != len(K.JOINT_NAMES):
+        raise ValueError(f'{len(positions)} positions without names, expected {len(K.JOINT_NAMES)}')
+    if not all(math.isfinite(v) for v in positions):
+        raise ValueError(f'non-finite position in {positions}')
+    return positions
 
 
 def main(args=None):

@@ -14,7 +14,8 @@ void rlp_board_default_config(rlp_board_config *cfg)
     cfg->limits[1].min = -1.0471976f;
     cfg->limits[1].max = 0.7853982f;
     cfg->limits[1].max_speed = 3.0f;
-    cfg->watchdog_ms = 250;
+    /* 200 ms trips the watchdog 50 ms inside the 250 ms safety rule (docs/safety.md). */
+    cfg->watchdog_ms = 200;
     cfg->telemetry_period_ms = 20;
 }
 
@@ -96,13 +97,23 @@ void rlp_board_init(rlp_board *b, const rlp_board_config *cfg, const rlp_board_i
     b->faults = RLP_FAULT_WATCHDOG;
 }
 
-/* A command passed every check: it feeds the watchdog. */
-static void accept_command(rlp_board *b, const rlp_frame *f)
+/* A frame the board acts on. Only valid joint targets feed the watchdog (feed = 1). */
+static void accept_command(rlp_board *b, const rlp_frame *f, int feed)
 {
-    b->last_command_ms = b->now_ms;
-    b->watchdog_tripped = 0;
-    b->faults &= (uint16_t)~(RLP_FAULT_WATCHDOG | RLP_FAULT_REJECTED);
+    if (feed) {
+        b->last_command_ms = b->now_ms;
+        b->watchdog_tripped = 0;
+        b->faults &= (uint16_t)~RLP_FAULT_WATCHDOG;
+    }
+    b->faults &= (uint16_t)~RLP_FAULT_REJECTED;
     b->ack_seq = f->seq;
+}
+
+/* A bad joint command is a reason to stop: the beam goes off at once. */
+static void reject_joint_targets(rlp_board *b, const rlp_frame *f, uint8_t code, uint8_t detail)
+{
+    set_laser(b, 0);
+    send_error(b, code, f, detail);
 }
 
 static void on_joint_targets(rlp_board *b, const rlp_frame *f)
@@ -112,13 +123,13 @@ static void on_joint_targets(rlp_board *b, const rlp_frame *f)
     int clamped = 0;
 
     if (rlp_unpack_joint_targets(f->payload, f->len, &m) != 0 || m.count != b->cfg.joint_count) {
-        send_error(b, RLP_ERR_BAD_LENGTH, f, (uint8_t)(1 + 4 * b->cfg.joint_count));
+        reject_joint_targets(b, f, RLP_ERR_BAD_LENGTH, (uint8_t)(1 + 4 * b->cfg.joint_count));
         return;
     }
     /* Reject the whole frame if any value is not a number: nothing moves. */
     for (j = 0; j < m.count; j++) {
         if (!isfinite(m.pos[j])) {
-            send_error(b, RLP_ERR_BAD_VALUE, f, j);
+            reject_joint_targets(b, f, RLP_ERR_BAD_VALUE, j);
             return;
         }
     }
@@ -135,7 +146,7 @@ static void on_joint_targets(rlp_board *b, const rlp_frame *f)
         b->faults |= RLP_FAULT_CLAMPED;
     else
         b->faults &= (uint16_t)~RLP_FAULT_CLAMPED;
-    accept_command(b, f);
+    accept_command(b, f, 1);
 }
 
 static void on_laser(rlp_board *b, const rlp_frame *f)
@@ -146,10 +157,16 @@ static void on_laser(rlp_board *b, const rlp_frame *f)
         return;
     }
     if (on > 1) {
+        set_laser(b, 0);
         send_error(b, RLP_ERR_BAD_VALUE, f, 0xFF);
         return;
     }
-    accept_command(b, f);
+    /* LASER never feeds the watchdog: on is honoured only while joint targets are fresh. */
+    if (on && b->watchdog_tripped) {
+        send_error(b, RLP_ERR_NOT_ARMED, f, 0);
+        return;
+    }
+    accept_command(b, f, 0);
     set_laser(b, on);
 }
 

@@ -16,7 +16,7 @@ extern "C" {
 #endif
 
 #define RLP_FIRMWARE_MAJOR 1
-#define RLP_FIRMWARE_MINOR 0
+#define RLP_FIRMWARE_MINOR 1
 #define RLP_FIRMWARE_PATCH 0
 
 typedef struct {

@@ -40,7 +40,8 @@ enum rlp_error_code {
     RLP_ERR_BAD_VERSION = 1,
     RLP_ERR_UNKNOWN_TYPE = 2,
     RLP_ERR_BAD_LENGTH = 3,
-    RLP_ERR_BAD_VALUE = 4
+    RLP_ERR_BAD_VALUE = 4,
+    RLP_ERR_NOT_ARMED = 5
 };
 
 typedef struct {

@@ -37,6 +37,7 @@ typedef struct {
     float tau_s, speed;       /* servo time constant and top speed */
     int laser;
     int verbose;
+    uint32_t now_ms;          /* board clock, for the -v log */
     queue tx, rx;
 } emulator;
 
@@ -92,7 +93,8 @@ static void io_laser_write(void *ctx, int on)
 {
     emulator *e = ctx;
     if (e->verbose && e->laser != on)
-        fprintf(stderr, "rlp_board_emulator: laser %s\n", on ? "on" : "off");
+        fprintf(stderr, "rlp_board_emulator: laser %s at %u ms\n", on ? "on" : "off",
+                (unsigned)e->now_ms);
     e->laser = on;
 }
 
@@ -151,7 +153,8 @@ static void usage(void)
             "usage: rlp_board_emulator [--link PATH] [--baud N] [--watchdog-ms N]\n"
             "                          [--telemetry-ms N] [--servo-tau-ms N] [--servo-speed RAD_S] [-v]\n"
             "  --link PATH   also make PATH a symlink to the pty (stable name across restarts)\n"
-            "  --baud N      line rate to emulate, 0 = unpaced (default 115200)\n");
+            "  --baud N      line rate to emulate, 0 = unpaced (default 115200)\n"
+            "  -v            log every laser change (with the board time) on stderr\n");
 }
 
 static int parse_int(const char *s, long lo, long hi, long *out)
@@ -255,6 +258,7 @@ int main(int argc, char **argv)
 
         t = now_s();
         ms = (uint32_t)((t - start) * 1000.0);
+        e.now_ms = ms;
         /* 10 bits per byte on an 8N1 line. */
         line_bytes = baud > 0 ? (t - last) * (double)baud / 10.0 : 1e9;
         queue_add_credit(&e.rx, line_bytes, baud > 0 ? baud / 10.0 * 0.002 + 1 : 1e9);

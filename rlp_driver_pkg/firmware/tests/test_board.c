@@ -103,7 +103,7 @@ static void test_handshake(void)
     send_raw(RLP_HELLO, NULL, 0);
     CHECK(io_state.hello_count == 1);
     CHECK(io_state.hello.protocol_version == RLP_PROTOCOL_VERSION);
-    CHECK(io_state.hello.joint_count == 2 && io_state.hello.watchdog_ms == 250);
+    CHECK(io_state.hello.joint_count == 2 && io_state.hello.watchdog_ms == 200);
     CHECK(io_state.hello.limits[1].max == 0.7853982f);
     CHECK(io_state.laser == 0);                        /* HELLO lights nothing */
     send_raw(RLP_HEARTBEAT, NULL, 0);
@@ -161,12 +161,15 @@ static void test_bad_frames_answered(void)
     CHECK(io_state.error_count == 3);
 }
 
+/* The safety rule (docs/safety.md): the beam is off no later than 250 ms after the last
+ * valid joint command; the board trips at 200 ms, a 50 ms margin for the line and the host. */
 static void test_watchdog_turns_laser_off_and_holds(void)
 {
     uint32_t t;
     setup();
-    send_laser(1);
+    run_ms(5);                                         /* the trip falls between telemetry ticks */
     send_targets(1.0f, 0.5f);
+    send_laser(1);
     CHECK(io_state.laser == 1);
     /* Commands every 50 ms keep it on. */
     for (t = 0; t < 10; t++) {
@@ -174,10 +177,10 @@ static void test_watchdog_turns_laser_off_and_holds(void)
         send_targets(1.0f, 0.5f);
     }
     CHECK(io_state.laser == 1);
-    run_ms(249);
+    run_ms(199);
     CHECK(io_state.laser == 1);
     io_state.telemetry_count = 0;
-    run_ms(1);                                         /* 250 ms after the last command */
+    run_ms(1);                                         /* 200 ms after the last command */
     CHECK(io_state.laser == 0);
     CHECK(io_state.telemetry_count == 1);              /* reported at once */
     CHECK(io_state.telemetry.laser == 0 && (io_state.telemetry.faults & RLP_FAULT_WATCHDOG));
@@ -196,10 +199,66 @@ static void test_watchdog_turns_laser_off_and_holds(void)
     CHECK(io_state.laser == 1);
 }
 
+static void test_laser_alone_never_lights_the_beam(void)
+{
+    int i;
+    setup();
+    /* From boot: LASER on without any joint command is refused, every time. */
+    for (i = 0; i < 20; i++) {
+        send_laser(1);
+        CHECK(io_state.laser == 0);
+        run_ms(50);
+    }
+    CHECK(io_state.error.code == RLP_ERR_NOT_ARMED && io_state.error_count == 20);
+    CHECK(io_state.telemetry.faults & RLP_FAULT_WATCHDOG);
+    /* After a trip, LASER frames do not feed the watchdog either. */
+    send_targets(0.1f, 0.1f);
+    send_laser(1);
+    CHECK(io_state.laser == 1);
+    for (i = 0; i < 3; i++) {
+        run_ms(50);
+        send_laser(1);
+    }
+    CHECK(io_state.laser == 1);                        /* 150 ms since the targets */
+    run_ms(50);
+    CHECK(io_state.laser == 0);                        /* 200 ms: off, LASER frames or not */
+    send_laser(1);
+    CHECK(io_state.laser == 0 && io_state.error.code == RLP_ERR_NOT_ARMED);
+    /* LASER off is always honoured. */
+    send_targets(0.1f, 0.1f);
+    send_laser(1);
+    send_laser(0);
+    CHECK(io_state.laser == 0);
+}
+
+static void test_bad_joint_targets_switch_the_laser_off(void)
+{
+    uint8_t three[3] = {1, 2, 3};
+    setup();
+    send_targets(0.1f, 0.1f);
+    send_laser(1);
+    CHECK(io_state.laser == 1);
+    send_targets(NAN, 0.1f);                           /* a NaN: off at once, not 200 ms later */
+    CHECK(io_state.laser == 0);
+    send_targets(0.1f, 0.1f);
+    send_laser(1);
+    CHECK(io_state.laser == 1);
+    send_raw(RLP_JOINT_TARGETS, three, 3);             /* malformed: off too */
+    CHECK(io_state.laser == 0);
+    /* And NaN targets never feed the watchdog: the laser cannot be relit by them. */
+    send_targets(NAN, NAN);
+    send_laser(1);
+    run_ms(250);
+    send_targets(NAN, NAN);
+    send_laser(1);
+    CHECK(io_state.laser == 0 && io_state.error.code == RLP_ERR_NOT_ARMED);
+}
+
 static void test_heartbeat_does_not_feed_watchdog(void)
 {
     int i;
     setup();
+    send_targets(0.0f, 0.0f);
     send_laser(1);
     for (i = 0; i < 10; i++) {
         run_ms(50);
@@ -228,10 +287,11 @@ static void test_clock_wraps(void)
     setup();
     now = 0xFFFFFF00u;
     board.last_tick_ms = board.last_command_ms = board.next_telemetry_ms = now;
+    send_targets(0.0f, 0.0f);
     send_laser(1);
-    run_ms(200);                                       /* crosses 2^32 ms */
+    run_ms(199);                                       /* crosses 2^32 ms */
     CHECK(io_state.laser == 1);
-    run_ms(60);
+    run_ms(1);
     CHECK(io_state.laser == 0);
 }
 
@@ -243,6 +303,8 @@ int main(void)
     test_non_finite_rejected();
     test_bad_frames_answered();
     test_watchdog_turns_laser_off_and_holds();
+    test_laser_alone_never_lights_the_beam();
+    test_bad_joint_targets_switch_the_laser_off();
     test_heartbeat_does_not_feed_watchdog();
     test_sequence_gaps_counted();
     test_clock_wraps();
