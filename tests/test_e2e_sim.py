@@ -79,3 +79,38 @@ def test_sim_graph_traces_the_circle_and_ctrl_c_stops_every_process(
     assert launch.wait(timeout=30) == 0
     wait_gone(children, timeout=10)
     assert 'Traceback' not in launch.output
+
+
+def test_killing_policy_node_darkens_the_simulated_laser_within_the_watchdog(
+        executor, ros2_process):
+    """sim_node applies the board's rule: frame n's command keeps the dot lit in frames
+    n+1 .. n+3 (n+4 if it came a frame late); then it is dark, as the hardware graph is
+    200 ms after its last command, inside the 250 ms rule (docs/safety.md)."""
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+    import numpy as np
+
+    graph = Observer(executor)
+    frames, commands = [], []                      # (stamp ns, dot seen), command stamps
+
+    def on_frame(msg):
+        img = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+        dot = (img[..., 0] > 200) & (img[..., 1] < 60) & (img[..., 2] < 60)
+        frames.append((ns(msg.header.stamp), bool(dot.any())))
+    graph.node.create_subscription(Image, '/camera/image_raw', on_frame, qos_profile_sensor_data)
+    graph.node.create_subscription(JointState, '/rlp/joint_command',
+                                   lambda m: commands.append(ns(m.header.stamp)), 50)
+    launch = ros2_process('launch', 'rlp_sim_pkg', 'sim.launch.py', 'policy:=servo',
+                          'renderer:=fast')
+    spin_until(executor, lambda: graph.start_client.service_is_ready() and graph.remaining
+               and graph.node.count_publishers('/rlp/joint_command') >= 1, timeout=60)
+    policy = [p for p in launch.descendants() if 'policy_node' in ' '.join(p.cmdline())]
+    assert len(policy) == 1
+    graph.start_episode()
+    spin_until(executor, lambda: len(commands) >= 20 and frames[-1][1], timeout=30)
+    policy[0].kill()                               # mid-episode, no goodbye
+    policy[0].wait(timeout=10)
+    seen = len(frames)
+    spin_until(executor, lambda: len(frames) >= seen + 12, timeout=20)
+    after = [dot for stamp, dot in frames if stamp > commands[-1]]
+    assert len(after) >= 12 and not any(after[4:]), after
