@@ -305,10 +305,12 @@ def test_a_lost_laser_off_is_resent_until_the_board_agrees(context, executor, wa
 
 class ScriptedBoard:
     """A pty peer speaking the protocol from Python: answers HELLO as a board of protocol
-    `version` would and, once greeted, sends TELEMETRY with `positions` every 20 ms."""
+    `version` would and, once greeted, sends TELEMETRY with `positions` and `laser` every
+    20 ms; `received` lists the messages it got."""
 
-    def __init__(self, version=P.PROTOCOL_VERSION, positions=None):
-        self.version, self.positions = version, positions
+    def __init__(self, version=P.PROTOCOL_VERSION, positions=None, laser=False):
+        self.version, self.positions, self.laser = version, positions, laser
+        self.received = []
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
         self.port = os.ttyname(self.slave)
@@ -329,11 +331,12 @@ class ScriptedBoard:
         while not self._stop.is_set():
             if select.select([self.master], [], [], 0.02)[0]:
                 for frame in decoder.feed(os.read(self.master, 1024)):
+                    self.received.append(frame.message)
                     if frame.type == P.HELLO:
                         os.write(self.master, self._hello_reply())
                         greeted = True
             if greeted and self.positions is not None:
-                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), False, 0, 0)
+                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), self.laser, 0, 0)
                 os.write(self.master, P.encode_frame(t, seq % 256))
                 seq += 1
 
@@ -342,6 +345,36 @@ class ScriptedBoard:
         self._thread.join(2.0)
         os.close(self.master)
         os.close(self.slave)
+
+
+def test_a_board_laser_stuck_on_is_an_error_and_joint_targets_are_withheld(context, executor):
+    """A faulty board (a pty peer) that reports its laser on whatever it is told: past 500 ms
+    of disagreement /diagnostics says ERROR and the driver stops sending joint targets, which
+    a real board's watchdog answers by switching the laser off."""
+    board = ScriptedBoard(positions=[0.0, 0.0], laser=True)
+    try:
+        probe = Probe(context, executor)
+        driver = start_driver(context, executor, board.port)
+        wait_linked(probe, driver)
+
+        def error_reported():
+            return any(a.status[0].level == a.status[0].ERROR and 'laser fault' in a.status[0].message
+                       for a in probe.diagnostics)
+        probe.spin_commanding(lambda: error_reported() and driver.counts['withheld_commands'] >= 3,
+                              10.0, [0.1, 0.1], laser=False)
+        assert driver.gate.holding and driver.gate.mismatch_faults == 1 and driver.gate.resends >= 5
+        sent = len(board.received)
+        probe.spin_commanding(lambda: driver.counts['withheld_commands'] >= 8, 5.0, [0.1, 0.1], laser=False)
+        assert not any(isinstance(m, P.JointTargets) for m in board.received[sent:])
+        board.laser = False                 # the board's watchdog acted: targets flow again
+        probe.spin_commanding(lambda: not driver.gate.holding, 5.0, [0.1, 0.1], laser=False)
+        sent = len(board.received)
+        probe.spin_commanding(lambda: any(isinstance(m, P.JointTargets) for m in board.received[sent:]),
+                              5.0, [0.1, 0.1], laser=False)
+    finally:
+        executor.remove_node(driver)
+        driver.destroy_node()
+        board.stop()
 
 
 def test_version_mismatch_is_a_clear_error(context, executor, capfd):
