@@ -166,3 +166,42 @@ def test_unknown_encoder_is_refused():
         Config(encoder='resnet').validate()
     with pytest.raises(ValueError, match='encoder must be one of'):
         Agent(Config(encoder='resnet'))
+
+
+def test_bf16_precision_stays_close_to_fp32_and_keeps_heads_in_fp32():
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16))
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    mask = torch.ones(T, B, 4)
+    state = agent.initial_state(B)
+    with torch.no_grad():
+        ref = agent.set_precision('fp32').evaluate(obs, priv, action, starts, mask, state)
+        low = agent.set_precision('bf16').evaluate(obs, priv, action, starts, mask, state)
+    for a, b in zip(ref, low):
+        assert b.dtype == torch.float32
+        torch.testing.assert_close(b, a, rtol=0, atol=2e-2)
+    assert not torch.equal(ref[2], low[2])          # bf16 did run
+    with pytest.raises(ValueError, match='precision'):
+        agent.set_precision('fp8')
+
+
+def test_value_statistics_move_without_changing_q():
+    """PopArt: new running statistics, the head rescaled, every Q the same."""
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16))
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    state = agent.initial_state(B)
+    features, _, _ = agent.actor(obs, starts, state[0])
+    with torch.no_grad():
+        before, _ = agent.critic(features, priv, action, starts, state[1])
+        targets = 40.0 + 10.0 * torch.randn(1000)
+        for _ in range(40):
+            agent.update_value_stats(targets, rate=0.25)
+        after, _ = agent.critic(features, priv, action, starts, state[1])
+    torch.testing.assert_close(after, before, rtol=0, atol=1e-4)
+    assert abs(float(agent.value_mean) - float(targets.mean())) < 0.1
+    assert abs(float(agent.value_std) - float(targets.std())) < 0.2
+    # ...and the statistics travel with the state dict (training checkpoints)
+    assert {'value_mean', 'value_std'} <= set(agent.state_dict())

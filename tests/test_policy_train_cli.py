@@ -161,7 +161,8 @@ def test_workers_2_launches_two_gloo_processes_and_resumes(tmp_path, capsys):
     assert proc.returncode == 0, proc.stderr
     ckpt = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
     assert ckpt['world'] == 2 and ckpt['workers'][0]['params'] is None
-    assert ckpt['workers'][1]['params'].numel() == sum(v.numel() for v in ckpt['model'].values())
+    params = sum(v.numel() for k, v in ckpt['model'].items() if k not in ('value_mean', 'value_std'))
+    assert ckpt['workers'][1]['params'].numel() == params          # buffers come from the root
     proc = run('--frames', '256', '--resume')
     assert proc.returncode == 0, proc.stderr
     assert [int(r['frames']) for r in rows(out)] == [128, 256]

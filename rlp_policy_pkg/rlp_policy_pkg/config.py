@@ -22,6 +22,9 @@ class Config:
                                    # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
     critic: str = 'q'              # 'q': Q(o, s, a) as in the paper; 'v': V(o, s) (no action input)
+    precision: str = 'auto'        # ours: 'bf16' runs the encoder and the cores' input projections
+                                   # in bfloat16 (networks.py), 'fp32' all in float32; 'auto' = bf16
+                                   # where the hardware has it (AMX / AVX512-BF16 / CUDA)
 
     # --- PPO, eqs. 7-10 ---
     total_frames: int = 10_000_000  # T
@@ -40,6 +43,9 @@ class Config:
     max_grad_norm: float = 0.5     # ours: per optimizer; 0 disables
     norm_adv: bool = True          # ours: advantages normalized per minibatch
     q_target: str = 'td0'          # 'td0': r + gamma Q(s', a') of eq. 9; 'lambda': GAE return A + Q
+    value_norm: bool = False       # ours, optional: the critic learns Q in units of running target
+                                   # statistics (networks.Agent.update_value_stats, PopArt), so its
+                                   # head need not grow to returns of tens; measured in results/README
     bootstrap_truncated: bool = True  # ours: a time-limit end bootstraps from Q(final obs)
 
     # --- distributed, eqs. 12-13 ---
@@ -63,6 +69,8 @@ class Config:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if self.critic not in ('q', 'v'):
             raise ValueError(f"critic must be 'q' or 'v', got {self.critic!r}")
+        if self.precision not in ('fp32', 'bf16', 'auto'):
+            raise ValueError(f"precision must be 'fp32', 'bf16' or 'auto', got {self.precision!r}")
         if self.q_target not in ('td0', 'lambda'):
             raise ValueError(f"q_target must be 'td0' or 'lambda', got {self.q_target!r}")
         per_env, rest = divmod(self.rollout_frames, workers * self.envs_per_worker)
@@ -87,7 +95,12 @@ class Config:
         unknown = set(d) - names
         if unknown:
             raise ValueError(f'unknown config keys {sorted(unknown)}')
-        return cls(**d)
+        # A field a saved config lacks predates it: it takes the value that run trained with.
+        return cls(**{**LEGACY, **d})
+
+
+# What runs saved before a field existed trained with.
+LEGACY = {'precision': 'fp32', 'value_norm': False}
 
 
 RECIPES = {

@@ -67,6 +67,9 @@ class Comm:
             if not self.is_root:
                 own = parameters_to_vector(params).detach()
                 vector_to_parameters(beta * own + (1.0 - beta) * root, params)
+            for buffer in module.buffers():          # e.g. the value statistics: the root's, exactly
+                if buffer.is_floating_point():
+                    dist.broadcast(buffer, src=0)
 
     # --- rollouts and statistics ---
     def gather_sequences(self, seqs):

@@ -15,7 +15,14 @@ disjoint parameters, so eq. 10's sum splits exactly into an actor and a critic s
 Recurrent cores take `starts` (T, B) bool: where True, the state is zeroed before that frame,
 so one sequence may span several episodes and a rollout step (T = 1) and a training sequence
 (T = seq_len) compute the same numbers.
+
+Precision (ours): `Agent.set_precision('bf16')` runs the heavy parts, the encoder and the
+cores' input projections (4608 -> 4H, 4637 -> 4H: most of the FLOPs), in bfloat16 under
+autocast, which CPUs with AMX or AVX512-BF16 (and CUDA cards) run several times faster; the
+recurrences, heads, log-probabilities and Q stay float32. Training uses it for rollouts and
+updates alike, so both compute the same numbers; inference (Policy) stays float32.
 """
+import contextlib
 import math
 
 import torch
@@ -32,6 +39,37 @@ ACTION_DIM = 4
 POSITION_MASK = (1.0, 1.0, 1.0, 0.0)
 TAU_MASK = (0.0, 0.0, 0.0, 1.0)
 LAYERS = {'fc': 0, 'lstm': 1, 'lstm2': 2, 'lstm3': 3}
+
+
+PRECISIONS = ('fp32', 'bf16', 'auto')
+
+
+def bf16_is_fast(device='cpu'):
+    """True where bfloat16 matmuls and convolutions have hardware support."""
+    device = torch.device(device)
+    if device.type == 'cuda':
+        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    try:
+        flags = open('/proc/cpuinfo').read()
+    except OSError:
+        return False
+    return ' amx_bf16' in flags or ' avx512_bf16' in flags
+
+
+def resolve_precision(precision, device='cpu'):
+    """'auto' -> 'bf16' where it is fast, else 'fp32'."""
+    if precision not in PRECISIONS:
+        raise ValueError(f'precision must be one of {PRECISIONS}, got {precision!r}')
+    if precision == 'auto':
+        return 'bf16' if bf16_is_fast(device) else 'fp32'
+    return precision
+
+
+def low_precision(module, x):
+    """autocast to bfloat16 while `module.bf16` is set (a no-op otherwise)."""
+    if not getattr(module, 'bf16', False):
+        return contextlib.nullcontext()
+    return torch.autocast(device_type=x.device.type, dtype=torch.bfloat16)
 
 
 def layer_init(layer, gain=math.sqrt(2.0), bias=0.0):
@@ -54,8 +92,16 @@ class ActorCNN(nn.Module):
     def forward(self, obs):
         # conv(x / 255) with the 1/255 folded into the first kernel: one pass less over the pixels
         conv1 = self.net[0]
-        x = nn.functional.conv2d(obs.float(), conv1.weight * (1.0 / 255.0), conv1.bias, stride=4, padding=2)
+        x = nn.functional.conv2d(_pixels(obs), conv1.weight * (1.0 / 255.0), conv1.bias, stride=4, padding=2)
         return self.net[2:](self.net[1](x))
+
+
+def _pixels(obs):
+    """uint8 pixels as the convolution's input type: bfloat16 under autocast (0..255 are exact
+    in bfloat16), saving a float32 copy of every image, else float32."""
+    if torch.is_autocast_enabled(obs.device.type):
+        return obs.to(torch.get_autocast_dtype(obs.device.type))
+    return obs.float()
 
 
 class KeypointCNN(nn.Module):
@@ -86,7 +132,7 @@ class KeypointCNN(nn.Module):
         return 3 * self.keypoints
 
     def forward(self, obs):
-        x = nn.functional.conv2d(obs.float(), self.conv1.weight * (1.0 / 255.0), self.conv1.bias,
+        x = nn.functional.conv2d(_pixels(obs), self.conv1.weight * (1.0 / 255.0), self.conv1.bias,
                                  stride=4, padding=2)
         m = self.maps(torch.relu(self.conv2(torch.relu(x))))        # (B, K, 24, 24)
         b, k = m.shape[:2]
@@ -128,10 +174,11 @@ class LSTMCore(nn.Module):
         return z, z.clone()
 
     def forward(self, x, starts, state):
-        keep = (~starts).to(x.dtype).unsqueeze(-1)          # (T, B, 1)
+        keep = (~starts).to(torch.float32).unsqueeze(-1)    # (T, B, 1)
         h_out, c_out = [], []
         for layer in range(self.layers):
-            gates_x = self.ih[layer](x)                    # (T, B, 4H)
+            with low_precision(self, x):
+                gates_x = self.ih[layer](x).float()        # (T, B, 4H)
             h, c = state[0][layer], state[1][layer]
             ys = []
             # unbind, not gates_x[t]: indexing's backward would build a (T, B, 4H) zero tensor per step
@@ -159,7 +206,9 @@ class FCCore(nn.Module):
         return z, z.clone()
 
     def forward(self, x, starts, state):
-        return torch.relu(self.fc(x)), state
+        with low_precision(self, x):
+            y = self.fc(x).float()
+        return torch.relu(y), state
 
 
 def make_core(network, inputs, hidden):
@@ -193,6 +242,19 @@ class Agent(nn.Module):
         critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
+        # Value normalization (ours, Config.value_norm): the head predicts Q in units of these
+        # running statistics of the critic's targets, so an LSTM critic whose head starts near
+        # |Q| <= 1 can follow SPR returns of tens; update_value_stats keeps Q itself unchanged.
+        self.register_buffer('value_mean', torch.zeros(()))
+        self.register_buffer('value_std', torch.ones(()))
+
+    def set_precision(self, precision):
+        """'fp32' or 'bf16' (or 'auto') for the encoder and the cores' input projections."""
+        device = next(self.parameters()).device
+        bf16 = resolve_precision(precision, device) == 'bf16'
+        for module in (self, self.actor_core, self.critic_core):
+            module.bf16 = bf16
+        return self
 
     def actor_parameters(self):
         return [*self.cnn.parameters(), *self.actor_core.parameters(),
@@ -209,15 +271,32 @@ class Agent(nn.Module):
     def actor(self, obs, starts, state):
         """-> features (T, B, F), mu (T, B, 4), new actor state."""
         t, b = obs.shape[:2]
-        features = self.cnn(obs.reshape(t * b, *obs.shape[2:])).reshape(t, b, self.features)
+        with low_precision(self, obs):
+            features = self.cnn(obs.reshape(t * b, *obs.shape[2:]))
+        features = features.reshape(t, b, self.features)
         y, state = self.actor_core(features, starts, state)
         return features, self.mu_head(y), state
 
     def critic(self, features, priv, action, starts, state):
         """-> Q (T, B), new critic state. `features` are detached here."""
-        parts = [features.detach(), priv] + ([action] if self.critic_kind == 'q' else [])
+        dtype = features.dtype              # bfloat16 features: no float32 copy of the input
+        parts = [features.detach(), priv.to(dtype)] + ([action.to(dtype)] if self.critic_kind == 'q' else [])
         y, state = self.critic_core(torch.cat(parts, -1), starts, state)
-        return self.q_head(y).squeeze(-1), state
+        return self.q_head(y).squeeze(-1) * self.value_std + self.value_mean, state
+
+    @torch.no_grad()
+    def update_value_stats(self, targets, rate):
+        """Moves the value statistics toward the mean and std of `targets` (weight `rate`) and
+        rescales the Q head so that every Q stays what it was (PopArt, van Hasselt et al. 2016)."""
+        mean, std = self.value_mean.clone(), self.value_std.clone()
+        second = std ** 2 + mean ** 2
+        new_mean = (1 - rate) * mean + rate * targets.mean()
+        new_second = (1 - rate) * second + rate * (targets ** 2).mean()
+        new_std = (new_second - new_mean ** 2).clamp_min(1e-4).sqrt()
+        self.q_head.weight.mul_(std / new_std)
+        self.q_head.bias.copy_((std * self.q_head.bias + mean - new_mean) / new_std)
+        self.value_mean.copy_(new_mean)
+        self.value_std.copy_(new_std)
 
     @torch.no_grad()
     def step(self, obs, priv, starts, state, mask, deterministic=False):

@@ -13,6 +13,8 @@ import torch
 
 from .rollout import to_sequences
 
+VALUE_STATS_RATE = 0.25      # ours: weight of each rollout's targets in the value statistics
+
 
 def gae(rewards, q, boot_q, dones, gamma, lam):
     """(T, E) tensors -> advantages (T, E).
@@ -69,6 +71,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg):
     """cfg.epochs passes over minibatches of whole sequences -> metrics dict."""
     n_seq = seqs['obs'].shape[1]
     per_mb = cfg.minibatch_frames // cfg.seq_len
+    if cfg.value_norm:
+        agent.update_value_stats(seqs['targets'], VALUE_STATS_RATE)
     sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0}
     n_mb = 0
     for _ in range(cfg.epochs):
@@ -85,7 +89,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg):
             if cfg.norm_adv:
                 adv = (adv - adv.mean()) / (adv.std() + 1e-8)
             policy_loss = clipped_surrogate(ratio, adv, cfg.clip_eps)
-            q_loss = ((q - mb['targets']) ** 2).mean()
+            # In the critic's normalized units (std 1 when value_norm is off).
+            q_loss = (((q - mb['targets']) / agent.value_std) ** 2).mean()
             entropy = entropy.mean()
             loss = policy_loss + cfg.c1 * q_loss - cfg.c2 * entropy
 

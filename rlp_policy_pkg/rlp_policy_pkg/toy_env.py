@@ -7,6 +7,10 @@ with -1 (like losing the laser), a random early end stands in for the miss limit
 step: a blank observation whose action's sigmoid(a[3]) sets the episode's tau (here: how far the
 target may lie from the centre). Same-step autoreset, info['final_obs'], info['state'] (25-d),
 info['tau'], info['tau_step'], info['episode'] / info['_episode'] as SPRVectorEnv has them.
+
+layout='fixed' puts the goal 40 px right of where the dot starts, every episode: one constant
+action is optimal, so PPO must learn it within a few thousand frames (the learner's guard
+test in tests/test_policy_learns.py).
 """
 import numpy as np
 from gymnasium import spaces
@@ -18,9 +22,12 @@ class ToyVectorEnv:
     metadata = {'autoreset_mode': 'same-step'}
 
     def __init__(self, num_envs, *, patterns=None, tau=0.0, tau_mode='fixed', seed=0,
-                 renderer='fast', max_steps=256, end_prob=0.01):
+                 renderer='fast', max_steps=256, end_prob=0.01, layout='random'):
         if tau_mode not in ('fixed', 'policy'):
             raise ValueError(f"tau_mode must be 'fixed' or 'policy', got {tau_mode!r}")
+        if layout not in ('random', 'fixed'):
+            raise ValueError(f"layout must be 'random' or 'fixed', got {layout!r}")
+        self.layout = layout
         self.num_envs, self.tau_mode, self.max_steps = int(num_envs), tau_mode, int(max_steps)
         self.end_prob, self._tau = float(end_prob), float(tau)
         self.single_observation_space = spaces.Box(0, 255, (3, 96, 96), np.uint8)
@@ -50,6 +57,10 @@ class ToyVectorEnv:
     def _place(self, i, tau):
         self.tau[i], self.tau_step[i] = tau, False
         rng = self.rngs[i]
+        if self.layout == 'fixed':
+            self.dot[i] = (28.0, 48.0) + rng.uniform(-4, 4, 2)
+            self.goal[i] = (68.0, 48.0)
+            return
         self.dot[i] = 48 + rng.uniform(-8, 8, 2)
         self.goal[i] = 48 + tau * rng.uniform(-30, 30, 2)
 

@@ -78,7 +78,7 @@ class Trainer:
         self.update_threads = threads
         cfg.validate(self.comm.world)
         torch.manual_seed(cfg.seed)                  # same initial networks everywhere
-        self.agent = Agent(cfg).to(self.device)
+        self.agent = Agent(cfg).to(self.device).set_precision(cfg.precision)
         self.comm.sync_parameters(self.agent)
         self.opt_actor, self.opt_critic = (ppo.make_optimizers(self.agent, cfg)
                                            if self.comm.is_root else (None, None))
@@ -200,6 +200,8 @@ class Trainer:
 
     def load(self, ckpt, path='checkpoint'):
         """Restores a payload from checkpoint.load(); every worker reads the same file."""
+        for name in ('value_mean', 'value_std'):     # runs saved before value normalization
+            ckpt['model'].setdefault(name, self.agent.state_dict()[name])
         ckpt_io.check_state_dict(path, ckpt['model'], self.agent.state_dict())
         if ckpt.get('world', 1) != self.comm.world:
             raise ckpt_io.CheckpointError(
@@ -279,9 +281,10 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'seed': 'seed', 'network': 'network', 'encoder': 'encoder', 'hidden': 'hidden',
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
-             'max_steps': 'max_steps'}
+             'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
+             'critic': 'critic', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
-RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every')
+RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
 # What shapes the actor: --init takes these from its checkpoint.
 ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden')
 
@@ -305,6 +308,14 @@ def build_parser():
     p.add_argument('--epochs', type=int, help='PPO epochs (default 5)')
     p.add_argument('--ckpt-every', type=int, help='iterations between checkpoints (default 10)')
     p.add_argument('--max-steps', type=int, help='frames an episode (default 256)')
+    p.add_argument('--value-norm', action=argparse.BooleanOptionalAction,
+                   help='critic targets in running-statistics units (PopArt; default off)')
+    p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
+    p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
+    p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
+    p.add_argument('--critic-lr', type=float, help='default 1e-3 (paper)')
+    p.add_argument('--precision', choices=('auto', 'bf16', 'fp32'),
+                   help='bf16: encoder and input projections in bfloat16 (default auto: where fast)')
     p.add_argument('--patterns', help='comma-separated pattern names (default: the learned set)')
     p.add_argument('--out', default=None, help='output directory (default runs/<curriculum>_s<seed>)')
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
