@@ -9,18 +9,24 @@ VENV := .venv
 VENV_PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 
-# Keep DDS on loopback unless the user brought their own configuration.
-export CYCLONEDDS_URI ?= file://$(CURDIR)/config/cyclonedds.xml
-export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+PIP = $(VENV_PY) -m pip install --quiet --disable-pip-version-check
 export PYTHONDONTWRITEBYTECODE := 1
 
-# A real ROS 2 is used when sourced (ROS_DISTRO set and its rclpy importable).
-REAL_ROS := $(shell [ -n "$$ROS_DISTRO" ] && $(PYTHON) -c 'import rclpy' 2>/dev/null && echo yes)
+# ROS 2 Jazzy: a sourced one (ROS_DISTRO set and its rclpy importable) is used as it is, the
+# venv sees its packages and keeps its numpy; otherwise the real Jazzy wheels from PyPI
+# (requirements-ros.txt) and, since PyPI has no ros2cli or launch, our `ros2` subset.
+SYSTEM_ROS := $(shell [ -n "$$ROS_DISTRO" ] && $(PYTHON) -c 'import rclpy' 2>/dev/null && echo yes)
+ROS_REQUIREMENTS := $(if $(SYSTEM_ROS),requirements-system-ros.txt,requirements-ros.txt)
+CLI_SUBSET := ros2_ws/pypi_ros2cli
+
+# DDS stays on this machine unless the user chose otherwise: every shell that sources the
+# workspace runs config/localhost_dds.sh (appended to install/setup.* after each build).
+DDS_HOOK := RLP_DDS_PROFILE='$(CURDIR)/config/fastdds_localhost.xml'; . '$(CURDIR)/config/localhost_dds.sh'
 
 PKGS := rlp_sim_pkg rlp_perception_pkg rlp_policy_pkg rlp_driver_pkg
 PKG_META := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg)
 
-DEPS_STAMP := $(VENV)/.deps-stamp
+DEPS_STAMP := $(VENV)/.deps-stamp-$(if $(SYSTEM_ROS),system-ros,pypi-ros)
 BUILD_STAMP := ros2_ws/install/.build-stamp
 FIRMWARE_STAMP := rlp_driver_pkg/firmware/build/.stamp
 
@@ -33,14 +39,21 @@ all: build
 
 venv: $(DEPS_STAMP)
 
-$(DEPS_STAMP): requirements.txt ros2_ws/underlay/pyproject.toml
-	@echo "[make] bootstrapping $(VENV) ($(if $(REAL_ROS),ROS 2 $$ROS_DISTRO from the system,ROS 2 underlay))"
-	@[ -x $(VENV_PY) ] || $(PYTHON) -m venv $(if $(REAL_ROS),--system-site-packages) $(VENV)
-	$(VENV_PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(if $(REAL_ROS),@echo "[make] using the sourced ROS 2; the underlay is not installed",$(VENV_PY) -m pip install --quiet --disable-pip-version-check --no-build-isolation --config-settings editable_mode=compat -e ros2_ws/underlay)
+$(DEPS_STAMP): requirements.txt $(ROS_REQUIREMENTS) $(CLI_SUBSET)/pyproject.toml
+	@echo "[make] bootstrapping $(VENV) ($(if $(SYSTEM_ROS),ROS 2 $$ROS_DISTRO from the system,ROS 2 Jazzy wheels from PyPI))"
+	@[ -x $(VENV_PY) ] || $(PYTHON) -m venv $(if $(SYSTEM_ROS),--system-site-packages) $(VENV)
+ifeq ($(SYSTEM_ROS),yes)
+	$(VENV_PY) -c 'import numpy; print("numpy==" + numpy.__version__)' > $(VENV)/system-numpy.txt
+	$(PIP) -r requirements.txt -r requirements-system-ros.txt -c $(VENV)/system-numpy.txt
+else
+	$(PIP) -r requirements-ros.txt -r requirements.txt
+	$(PIP) --no-deps --no-build-isolation --config-settings editable_mode=compat -e $(CLI_SUBSET)
+endif
 	@touch $@
 
 build: $(BUILD_STAMP)
+	@for f in ros2_ws/install/{,local_}setup.{sh,bash,zsh}; do [ -f $$f ] || continue; \
+		grep -qF 'localhost_dds.sh' $$f || echo "$(DDS_HOOK)" >> $$f; done
 
 $(BUILD_STAMP): $(DEPS_STAMP) $(PKG_META)
 	@echo "[make] colcon build in ros2_ws"
@@ -55,16 +68,16 @@ $(FIRMWARE_STAMP): $(wildcard rlp_driver_pkg/firmware/core/*.[ch] rlp_driver_pkg
 	ctest --test-dir rlp_driver_pkg/firmware/build --output-on-failure
 	@touch $@
 
-test: $(BUILD_STAMP) $(FIRMWARE_STAMP)
+test: build $(FIRMWARE_STAMP)
 	$(IN_WS) python -m pytest tests $(PYTEST_ARGS)
 
 # make demo [PATTERN=circle,lemniscate] [TAU=0] [EPISODES=4] [POLICY=servo|rl] [DEMO_ARGS=...]
-demo: $(BUILD_STAMP) $(FIRMWARE_STAMP)
+demo: build $(FIRMWARE_STAMP)
 	$(IN_WS) ros2 run rlp_policy_pkg demo $(if $(PATTERN),--pattern $(PATTERN)) \
 		$(if $(TAU),--tau $(TAU)) $(if $(EPISODES),--episodes $(EPISODES)) \
 		$(if $(POLICY),--policy $(POLICY)) $(DEMO_ARGS)
 
-bench: $(BUILD_STAMP) $(FIRMWARE_STAMP)
+bench: build $(FIRMWARE_STAMP)
 	$(IN_WS) for b in bench/*.py; do python $$b $(BENCH_ARGS) || exit 1; done
 
 clean:

@@ -12,10 +12,12 @@ import time
 
 RESULTS = pathlib.Path(__file__).resolve().parent / 'results'
 
-# Benchmarks, like tests, keep DDS on loopback.
-os.environ.setdefault(
-    'CYCLONEDDS_URI',
-    (pathlib.Path(__file__).resolve().parents[1] / 'config' / 'cyclonedds.xml').as_uri())
+# Benchmarks, like tests, keep DDS on loopback (the rule of config/localhost_dds.sh).
+if not os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') and \
+        os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST') == 'LOCALHOST':
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(
+        pathlib.Path(__file__).resolve().parents[1] / 'config' / 'fastdds_localhost.xml')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
 
 
 def parser(description):

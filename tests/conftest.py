@@ -10,11 +10,16 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
-os.environ.setdefault('CYCLONEDDS_URI', (REPO / 'config' / 'cyclonedds.xml').as_uri())
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# The project's Fast DDS profile (the rule of config/localhost_dds.sh): loopback only.
+if not os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') and \
+        os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST') == 'LOCALHOST':
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(REPO / 'config' / 'fastdds_localhost.xml')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
+# Fast DDS computes ports from the domain id (7400 + 250 * id + ...): ids above ~232 are
+# invalid, and each participant on the host takes 2 more ports, so stay well below.
 if 'ROS_DOMAIN_ID' not in os.environ:
-    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 200)
-# Real Jazzy checks message field types only when asked; the underlay always does.
+    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
+# Jazzy's rclpy checks message field types only when asked: the tests ask.
 os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')
 
 # Fixtures every test module may use: an isolated rclpy Context, a SingleThreadedExecutor on

@@ -30,7 +30,7 @@ def run_ros2(*args, env=None, timeout=60):
 
 
 def _env(extra):
-    env = dict(os.environ)  # carries CYCLONEDDS_URI / ROS_DOMAIN_ID from conftest.py
+    env = dict(os.environ)  # carries the DDS profile / ROS_DOMAIN_ID from conftest.py
     env['PYTHONUNBUFFERED'] = '1'
     env.update(extra or {})
     return env

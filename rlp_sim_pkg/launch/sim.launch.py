@@ -7,8 +7,11 @@ policy:= and model:= left empty keep policy_node's defaults (the shipped model; 
 runs the training-free baseline). This file only names executables: rlp_sim_pkg gains no
 dependency on the perception or policy packages (which depend on it).
 """
+import os
+
+from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
@@ -22,11 +25,25 @@ def policy_node(context):
                  parameters=[params] if params else [], output='screen')]
 
 
+def localhost_dds():
+    """DDS on this machine only, unless the user has a Fast DDS profile of their own or chose a
+    discovery range (SUBNET: the network). LOCALHOST becomes SYSTEM_DEFAULT, the profile's own:
+    under LOCALHOST rmw_fastrtps_cpp binds sockets to every interface."""
+    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or \
+            os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST') != 'LOCALHOST':
+        return []
+    profile = os.path.join(get_package_share_directory('rlp_sim_pkg'), 'config',
+                           'fastdds_localhost.xml')
+    return [SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE', profile),
+            SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SYSTEM_DEFAULT')]
+
+
 def generate_launch_description():
     def arg(name, default, description):
         return DeclareLaunchArgument(name, default_value=default, description=description)
 
     return LaunchDescription([
+        *localhost_dds(),
         arg('pattern', 'circle', 'pattern name, superformula:m=..,n1=.. or a PNG path'),
         arg('tau', '0.0', 'randomization level in [0, 1]'),
         arg('seed', '0', 'seed of the first episode (then +1 per episode)'),

@@ -1,0 +1,52 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  The project's DDS profile: Fast DDS (rmw_fastrtps_cpp) on this machine only.
+
+  Named by FASTRTPS_DEFAULT_PROFILES_FILE (Jazzy's Fast DDS 2.14 reads that name) wherever the
+  project starts processes. ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST alone still binds UDP
+  sockets to 0.0.0.0 and to the machine's other addresses; this profile binds 127.0.0.1 only:
+  the builtin transports are off, UDPv4 is whitelisted to loopback, shared memory carries
+  same-host data, and discovery goes to localhost peers (no multicast).
+  Bring your own profile (or ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET without it) to use a network.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>rlp_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <!-- initial peers are tried on the ports of participant ids 0..N-1 (default 4):
+             the graph, the CLI and the tests run more participants than that -->
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>rlp_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="rlp_localhost" is_default_profile="true">
+      <rtps>
+        <userTransports>
+          <transport_id>rlp_udp_loopback</transport_id>
+          <transport_id>rlp_shm</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </defaultUnicastLocatorList>
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>

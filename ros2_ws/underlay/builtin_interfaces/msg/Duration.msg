@@ -1,3 +1,0 @@
-# A signed duration: seconds plus nanoseconds in [0, 1e9).
-int32 sec
-uint32 nanosec

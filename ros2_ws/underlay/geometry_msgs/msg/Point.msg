@@ -1,4 +1,0 @@
-# The position of a point in free space.
-float64 x
-float64 y
-float64 z

@@ -1,3 +1,0 @@
-# A Point with reference coordinate frame and timestamp.
-std_msgs/Header header
-Point point

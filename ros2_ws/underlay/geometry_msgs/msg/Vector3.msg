@@ -1,4 +1,0 @@
-# A vector in free space.
-float64 x
-float64 y
-float64 z

@@ -1,4 +1,0 @@
-"""The geometry_msgs messages, built from the .msg files beside this module."""
-from rlp_underlay.interfaces import export
-
-export(globals())

@@ -1,2 +1,0 @@
-string[] names
-string[] prefixes

@@ -1,2 +1,0 @@
-bool successful
-string reason

@@ -1,4 +1,0 @@
-"""The sensor_msgs messages, built from the .msg files beside this module."""
-from rlp_underlay.interfaces import export
-
-export(globals())

@@ -1,2 +1,0 @@
-MultiArrayDimension[] dim # Array of dimension properties
-uint32 data_offset        # padding elements at front of data

@@ -1,4 +1,0 @@
-"""The std_msgs messages, built from the .msg files beside this module."""
-from rlp_underlay.interfaces import export
-
-export(globals())

@@ -1,4 +1,0 @@
-"""The std_srvs services, built from the .srv files beside this module."""
-from rlp_underlay.interfaces import export
-
-export(globals())
