@@ -106,33 +106,37 @@ def main():
          f'rate:={args.rate}', f'renderer:={args.renderer}'],
         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
         start_new_session=True)
+    rclpy.init(args=[])
+    meter = None
     try:
-        with rclpy.init(args=[]):
-            meter = Meter()
-            executor = SingleThreadedExecutor()
-            executor.add_node(meter)
-            spin_until(executor, lambda: meter.start_client.service_is_ready()
-                       and meter.count_publishers('/rlp/joint_command') >= 1
-                       and meter.count_publishers('/prr/image') >= 1, 60, 'the graph')
-            spin_until(executor, lambda: len(node_processes(launch)) == len(NODES), 10,
-                       'the node processes')
-            procs = node_processes(launch)
-            cpu0 = {n: sum(p.cpu_times()[:2]) for n, p in procs.items()}
-            own0, wall0 = sum(psutil.Process().cpu_times()[:2]), time.monotonic()
-            meter.measuring = True
-            for _ in range(episodes):
-                done = len(meter.arrivals['command'])
-                future = meter.start_client.call_async(Trigger.Request())
-                spin_until(executor, future.done, 10, '/rlp/start')
-                spin_until(executor, lambda: len(meter.arrivals['command']) >= done + FRAMES,
-                           3 * FRAMES / args.rate + 10, f'{FRAMES} joint commands')
-            meter.measuring = False
-            wall = time.monotonic() - wall0
-            cpu = {n: 100.0 * (sum(p.cpu_times()[:2]) - cpu0[n]) / wall
-                   for n, p in procs.items()}
-            cpu['measuring process'] = 100.0 * (sum(psutil.Process().cpu_times()[:2]) - own0) / wall
-            stages = {name: stats(latencies_ms(a)) for name, a in meter.arrivals.items()}
+        meter = Meter()
+        executor = SingleThreadedExecutor()
+        executor.add_node(meter)
+        spin_until(executor, lambda: meter.start_client.service_is_ready()
+                   and meter.count_publishers('/rlp/joint_command') >= 1
+                   and meter.count_publishers('/prr/image') >= 1, 60, 'the graph')
+        spin_until(executor, lambda: len(node_processes(launch)) == len(NODES), 10,
+                   'the node processes')
+        procs = node_processes(launch)
+        cpu0 = {n: sum(p.cpu_times()[:2]) for n, p in procs.items()}
+        own0, wall0 = sum(psutil.Process().cpu_times()[:2]), time.monotonic()
+        meter.measuring = True
+        for _ in range(episodes):
+            done = len(meter.arrivals['command'])
+            future = meter.start_client.call_async(Trigger.Request())
+            spin_until(executor, future.done, 10, '/rlp/start')
+            spin_until(executor, lambda: len(meter.arrivals['command']) >= done + FRAMES,
+                       3 * FRAMES / args.rate + 10, f'{FRAMES} joint commands')
+        meter.measuring = False
+        wall = time.monotonic() - wall0
+        cpu = {n: 100.0 * (sum(p.cpu_times()[:2]) - cpu0[n]) / wall
+               for n, p in procs.items()}
+        cpu['measuring process'] = 100.0 * (sum(psutil.Process().cpu_times()[:2]) - own0) / wall
+        stages = {name: stats(latencies_ms(a)) for name, a in meter.arrivals.items()}
     finally:
+        if meter is not None:
+            meter.destroy_node()
+        rclpy.try_shutdown()
         stop(launch)
 
     period_ms = 1000.0 / args.rate

@@ -329,19 +329,22 @@ class DriverNode(Node):
 
 
 def main(args=None):
+    rclpy.init(args=args)
+    node = None
     try:
-        with rclpy.init(args=args):
-            try:
-                node = DriverNode()
-            except ValueError as e:          # bad parameters: one clear line, not a traceback
-                print(f'driver_node: {e}', file=sys.stderr)
-                return 2
-            try:
-                rclpy.spin(node)
-            finally:
-                node.destroy_node()
+        try:
+            node = DriverNode()
+        except ValueError as e:       # a bad parameter: one clear line, not a traceback
+            print(f'driver_node: {e}', file=sys.stderr)
+            return 2
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':

@@ -16,11 +16,17 @@ class Listener(Node):
 
 
 def main(args=None):
+    rclpy.init(args=args)
+    node = None
     try:
-        with rclpy.init(args=args):
-            rclpy.spin(Listener())
+        node = Listener()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == '__main__':

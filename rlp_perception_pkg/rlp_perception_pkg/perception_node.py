@@ -141,16 +141,21 @@ def _ns(stamp):
 
 
 def main(args=None):
+    rclpy.init(args=args)
+    node = None
     try:
-        with rclpy.init(args=args):
-            try:
-                node = PerceptionNode()
-            except ValueError as bad:       # a bad parameter: one line, not a traceback
-                print(f'perception_node: {bad}', file=sys.stderr)
-                return 2
-            rclpy.spin(node)
+        try:
+            node = PerceptionNode()
+        except ValueError as bad:       # a bad parameter: one clear line, not a traceback
+            print(f'perception_node: {bad}', file=sys.stderr)
+            return 2
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
     return 0
 
 

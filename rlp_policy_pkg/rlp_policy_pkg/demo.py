@@ -315,27 +315,26 @@ def main(argv=None):
     episodes, code = [], 0
     with open(os.path.join(args.out, 'launch.log'), 'w') as log:
         launch = launch_graph(args, log)
+        rclpy.init(args=[])                 # not sys.argv: those are the demo's
+        node = None
         try:
-            with rclpy.init(args=[]):           # not sys.argv: those are the demo's
-                node = Recorder()
-                executor = SingleThreadedExecutor()
-                executor.add_node(node)
-                demo = Demo(args, executor, node)
-                demo.wait_for_graph(launch)
-                demo.policy_name = _policy_from_log(args.out) or demo.policy_name
-                print(f'demo: graph up after {time.monotonic() - t0:.0f} s '
-                      f'({demo.policy_name} policy)', flush=True)
-                for number, pattern, seed in jobs:
-                    t = time.monotonic()
-                    e = demo.run_episode(number, pattern, seed)
-                    episodes.append(e)
-                    print(f'[{number:2d}/{count}] {figs.paper_label(pattern):22s} seed {seed:3d}  '
-                          f'remaining {e.remaining:.3f}  Hausdorff {e.hausdorff:5.1f} px  '
-                          f'({time.monotonic() - t:.1f} s)', flush=True)
-                # launch may flush policy_node's start-up line only after the graph is up
-                demo.policy_name = _policy_from_log(args.out) or demo.policy_name
-                executor.remove_node(node)
-                node.destroy_node()
+            node = Recorder()
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            demo = Demo(args, executor, node)
+            demo.wait_for_graph(launch)
+            demo.policy_name = _policy_from_log(args.out) or demo.policy_name
+            print(f'demo: graph up after {time.monotonic() - t0:.0f} s '
+                  f'({demo.policy_name} policy)', flush=True)
+            for number, pattern, seed in jobs:
+                t = time.monotonic()
+                e = demo.run_episode(number, pattern, seed)
+                episodes.append(e)
+                print(f'[{number:2d}/{count}] {figs.paper_label(pattern):22s} seed {seed:3d}  '
+                      f'remaining {e.remaining:.3f}  Hausdorff {e.hausdorff:5.1f} px  '
+                      f'({time.monotonic() - t:.1f} s)', flush=True)
+            # launch may flush policy_node's start-up line only after the graph is up
+            demo.policy_name = _policy_from_log(args.out) or demo.policy_name
         except (KeyboardInterrupt, ExternalShutdownException):
             print('demo: interrupted; stopping the graph', flush=True)
             code = 130
@@ -343,6 +342,9 @@ def main(argv=None):
             print(f'demo: error: {e}', file=sys.stderr, flush=True)
             code = 1
         finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
             stop(launch)
     wall = time.monotonic() - t0
     if episodes:

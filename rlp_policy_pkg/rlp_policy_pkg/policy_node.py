@@ -205,19 +205,21 @@ def _bad_image(msg):
 
 
 def main(args=None):
+    rclpy.init(args=args)
+    node = None
     try:
-        with rclpy.init(args=args):
-            try:
-                node = PolicyNode()
-            except ValueError as e:
-                print(f'policy_node: error: {e}', file=sys.stderr)
-                return 2
-            try:
-                rclpy.spin(node)
-            finally:
-                node.destroy_node()
+        try:
+            node = PolicyNode()
+        except ValueError as e:       # a bad parameter: one clear line, not a traceback
+            print(f'policy_node: error: {e}', file=sys.stderr)
+            return 2
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
     return 0
 
 
