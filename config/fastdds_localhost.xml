@@ -20,7 +20,7 @@
         </interfaceWhiteList>
         <!-- initial peers are tried on the ports of participant ids 0..N-1 (default 4):
              the graph, the CLI and the tests run more participants than that -->
-        <maxInitialPeersRange>64</maxInitialPeersRange>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>rlp_shm</transport_id>
@@ -42,6 +42,13 @@
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
+          <!-- A participant that starts often learns of the others only from their next
+               periodic announcement (measured: 10 ms or 2-3 s, at Fast DDS's default
+               period of 3 s), too late for a `ros2 topic list` without a daemon. Every
+               250 ms costs an idle node 0.4 % of a core instead of 0.1 %. -->
+          <discovery_config>
+            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+          </discovery_config>
           <initialPeersList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>

@@ -47,7 +47,8 @@ def test_unknown_package_raises_package_not_found_error_a_key_error(two_prefixes
 def test_resources_are_files_of_the_resource_index(two_prefixes):
     first, _ = two_prefixes
     assert get_resource('packages', 'pkg_a') == ('', str(first))
-    assert has_resource('packages', 'nope') is None
+    assert has_resource('packages', 'pkg_a') == str(first)   # the prefix that has it
+    assert has_resource('packages', 'nope') is False
 
 
 def test_unset_ament_prefix_path_is_an_environment_error(monkeypatch):

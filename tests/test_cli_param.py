@@ -9,7 +9,9 @@ def test_param_list_get_and_set_on_a_running_node(ros2_process):
 
     listed = run_ros2('param', 'list', '/param_talker')
     assert listed.returncode == 0, listed.stderr
-    assert listed.stdout.splitlines() == ['  rate', '  use_sim_time']
+    # rate, and the two every Jazzy node declares
+    assert listed.stdout.splitlines() == [
+        '  rate', '  start_type_description_service', '  use_sim_time']
 
     got = run_ros2('param', 'get', '/param_talker', 'rate')
     assert got.stdout.strip() == 'Double value is: 2.0'

@@ -1,6 +1,7 @@
 """`ros2 run`: finds the executable, passes arguments, forwards signals and the exit code."""
 import signal
 
+import pytest
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -20,14 +21,16 @@ def test_talker_started_with_ros2_run_is_heard(executor, ros2_process):
     talker.wait_for_line(r'\[talker\]: Publishing: "Hello World: \d+"')
 
 
-def test_sigint_to_ros2_run_stops_the_node_and_leaves_no_process(ros2_process):
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_to_ros2_run_stops_the_node_cleanly_and_leaves_no_process(ros2_process, signum):
     talker = ros2_process('run', 'rlp_sim_pkg', 'talker')
     talker.wait_for_line('Publishing')
     children = talker.descendants()
     assert children, 'ros2 run should have started the talker as a child'
-    talker.send_signal(signal.SIGINT)
-    assert talker.wait(timeout=15) == 0
+    talker.send_signal(signum)
+    assert talker.wait(timeout=15) == 0      # the node's main() took it as a normal stop
     wait_gone(children, timeout=10)
+    assert 'Traceback' not in talker.output
 
 
 def test_arguments_and_exit_code_are_passed_through(tmp_path):

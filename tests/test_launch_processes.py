@@ -45,7 +45,9 @@ def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_p
     spin_until(executor, lambda: len(arrivals) >= 6, timeout=20)
     assert statistics.median(b - a for a, b in zip(arrivals, arrivals[1:])) < 0.25
     launch.wait_for_line(r'^\[talker-1\] \[INFO\] \[[\d.]+\] \[talker\]: Publishing: ')
-    launch.wait_for_line(r'^\[listener-2\] \[INFO\] \[[\d.]+\] \[listener\]: I heard: ')
+    # emulate_tty: the listener writes to a terminal, so rcutils colours the line
+    launch.wait_for_line(r'^\[listener-2\] (\x1b\[[\d;]*m)?\[INFO\] \[[\d.]+\] \[listener\]: '
+                         'I heard: ')
 
     children = wait_for_children(launch, 2)
     launch.send_signal(signal.SIGINT)
