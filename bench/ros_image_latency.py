@@ -1,16 +1,23 @@
-"""Image transport between two processes on loopback: the underlay vs raw Cyclone DDS.
+"""Image transport between two processes on loopback: real rclpy vs a plain socket pair.
 
 For 96x96 and 640x480 rgb8 images: one-way latency (p50/p99) at 20 Hz with the sensor-data
-QoS the camera uses, and the sustained rate with a reliable KEEP_ALL stream. The same is
-measured for a plain cyclonedds-python writer/reader pair in the same run, so the underlay
-is reported as a ratio to raw Cyclone DDS. Both processes read CLOCK_MONOTONIC, which Linux
-shares between processes, to timestamp each frame.
+QoS the camera uses, and the sustained rate with a reliable KEEP_ALL stream, over the real
+Jazzy rclpy and rmw_fastrtps_cpp with the project's loopback profile. The baseline, measured in
+the same run, sends the same bytes (an 8-byte stamp, then the pixels) through a Unix stream
+socket pair; ROS is reported as a ratio to it. Both processes read CLOCK_MONOTONIC, which
+Linux shares between processes, to timestamp each frame.
+
+Image.data is filled with an array.array('B', ...) (fast: the generated setter takes it as it
+is) and read with np.frombuffer(msg.data, np.uint8); bytes would be checked element by
+element under ROS_PYTHON_CHECK_FIELDS=1 (109 ms for 640x480, measured).
 """
+import array
 import os
+import socket
+import struct
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,75 +26,20 @@ from _common import parser, report  # noqa: E402
 
 SIZES = {'96x96': (96, 96), '640x480': (640, 480)}
 TOPIC = 'bench_image'
-
-
-# -- raw Cyclone DDS: an Image type written by hand, as a plain DDS app would ------------
-from cyclonedds.idl import IdlStruct, types  # noqa: E402
-from cyclonedds.idl.annotations import final  # noqa: E402
-
-
-@final
-@dataclass
-class RawTime(IdlStruct, typename='builtin_interfaces::msg::dds_::Time_'):
-    sec: types.int32
-    nanosec: types.uint32
-
-
-@final
-@dataclass
-class RawHeader(IdlStruct, typename='std_msgs::msg::dds_::Header_'):
-    stamp: RawTime
-    frame_id: str
-
-
-@final
-@dataclass
-class RawImage(IdlStruct, typename='sensor_msgs::msg::dds_::Image_'):
-    header: RawHeader
-    height: types.uint32
-    width: types.uint32
-    encoding: str
-    is_bigendian: types.uint8
-    step: types.uint32
-    data: bytes
-
-
-def raw_endpoint(kind, reliable_keep_all):
-    from cyclonedds.pub import DataWriter
-    from cyclonedds.qos import Policy, Qos
-    from cyclonedds.sub import DataReader
-    from cyclonedds.topic import Topic
-    from cyclonedds.util import duration
-
-    from rlp_underlay import dds
-    dds.ensure_type_info(RawImage)
-    participant = dds.create_participant(dds.domain_id_from_env())
-    topic = Topic(participant, 'rt/raw_' + TOPIC, RawImage)
-    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)) if reliable_keep_all
-              else Policy.Reliability.BestEffort,
-              Policy.History.KeepAll if reliable_keep_all else Policy.History.KeepLast(5),
-              Policy.DataRepresentation(use_cdrv0_representation=True))
-    endpoint = (DataWriter if kind == 'writer' else DataReader)(participant, topic, qos)
-    return participant, endpoint
+STAMP = struct.Struct('<q')   # the socket baseline's header: monotonic ns
 
 
 # -- the publishing child process --------------------------------------------------------
 
-def child(stack, size, mode, count):
+def child(stack, size, mode, count, sock_fd):
     width, height = SIZES[size]
     frame = np.random.default_rng(0).integers(0, 256, (height, width, 3), np.uint8).tobytes()
     period = 0.05 if mode == 'latency' else 0.0
-    if stack == 'raw':
-        _, writer = raw_endpoint('writer', mode == 'throughput')
-        wait_until(lambda: writer.get_matched_subscriptions())
+    if stack == 'socket':
+        sock = socket.socket(fileno=sock_fd)
 
         def send():
-            ns = time.monotonic_ns()
-            writer.write(RawImage(
-                header=RawHeader(stamp=RawTime(sec=ns // 10**9, nanosec=ns % 10**9),
-                                  frame_id='bench'),
-                height=height, width=width, encoding='rgb8', is_bigendian=0,
-                step=width * 3, data=frame))
+            sock.sendall(STAMP.pack(time.monotonic_ns()) + frame)
     else:
         import rclpy
         from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data
@@ -100,7 +52,8 @@ def child(stack, size, mode, count):
         wait_until(lambda: pub.get_subscription_count())
 
         def send():
-            msg = Image(height=height, width=width, encoding='rgb8', step=width * 3, data=frame)
+            msg = Image(height=height, width=width, encoding='rgb8', step=width * 3)
+            msg.data = array.array('B', frame)
             ns = time.monotonic_ns()
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 10**9)
             pub.publish(msg)
@@ -126,13 +79,15 @@ def wait_until(predicate, timeout=30.0):
 
 def measure(stack, size, mode, count):
     """Receive `count` frames from a child publisher: latencies (s) and the rate (msg/s)."""
+    ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
     child_process = subprocess.Popen(
-        [sys.executable, __file__, '--child', stack, size, mode, str(count)],
-        stdin=subprocess.PIPE, text=True)
+        [sys.executable, __file__, '--child', stack, size, mode, str(count),
+         str(theirs.fileno())], stdin=subprocess.PIPE, text=True, pass_fds=[theirs.fileno()])
+    theirs.close()
     arrivals = []
     try:
-        if stack == 'raw':
-            arrivals = receive_raw(child_process, mode, count)
+        if stack == 'socket':
+            arrivals = receive_socket(child_process, ours, size, count)
         else:
             arrivals = receive_ros(child_process, mode, count)
     finally:
@@ -153,23 +108,24 @@ def go(child_process):
     child_process.stdin.flush()
 
 
-def receive_raw(child_process, mode, count):
-    from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
-    from cyclonedds.internal import InvalidSample
-    participant, reader = raw_endpoint('reader', mode == 'throughput')
-    waitset = WaitSet(participant)
-    waitset.attach(ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any))
-    wait_until(lambda: reader.get_matched_publications())
+def receive_socket(child_process, sock, size, count):
+    width, height = SIZES[size]
+    length = STAMP.size + width * height * 3
+    buffer = bytearray(length)
     go(child_process)
     arrivals = []
-    deadline = time.monotonic() + 120
-    while len(arrivals) < count and time.monotonic() < deadline:
-        waitset.wait(100_000_000)
-        for sample in reader.take(N=64):
-            now = time.monotonic_ns()
-            if not isinstance(sample, InvalidSample):
-                stamp = sample.header.stamp
-                arrivals.append((stamp.sec * 10**9 + stamp.nanosec, now))
+    for _ in range(count):
+        view, got = memoryview(buffer), 0
+        while got < length:
+            n = sock.recv_into(view[got:])
+            if not n:
+                return arrivals
+            got += n
+        now = time.monotonic_ns()
+        pixels = np.frombuffer(buffer, np.uint8, offset=STAMP.size)   # as a viewer would
+        assert pixels.size == width * height * 3
+        arrivals.append((STAMP.unpack_from(buffer)[0], now))
+    sock.close()
     return arrivals
 
 
@@ -185,8 +141,10 @@ def receive_ros(child_process, mode, count):
     arrivals = []
 
     def on_image(msg):
-        arrivals.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
-                         time.monotonic_ns()))
+        now = time.monotonic_ns()
+        pixels = np.frombuffer(msg.data, np.uint8)   # no copy: data is an array.array('B')
+        assert pixels.size == msg.height * msg.step
+        arrivals.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, now))
     qos = (QoSProfile(history=HistoryPolicy.KEEP_ALL) if mode == 'throughput'
            else qos_profile_sensor_data)
     sub = node.create_subscription(Image, TOPIC, on_image, qos)
@@ -204,8 +162,8 @@ def receive_ros(child_process, mode, count):
 
 def main():
     if len(sys.argv) > 1 and sys.argv[1] == '--child':
-        stack, size, mode, count = sys.argv[2:6]
-        child(stack, size, mode, int(count))
+        stack, size, mode, count, sock_fd = sys.argv[2:7]
+        child(stack, size, mode, int(count), int(sock_fd))
         return
     args = parser(__doc__.splitlines()[0]).parse_args()
     latency_frames = 60 if args.quick else 400
@@ -213,7 +171,7 @@ def main():
                          '640x480': 200 if args.quick else 1000}
     figures = {}
     for size in SIZES:
-        for stack in ('ros', 'raw'):
+        for stack in ('ros', 'socket'):
             lat, _, got = measure(stack, size, 'latency', latency_frames)
             _, rate, got_tp = measure(stack, size, 'throughput', throughput_frames[size])
             figures[f'{stack}_{size}'] = {
@@ -221,17 +179,17 @@ def main():
                 'latency_p99_ms': float(np.percentile(lat, 99) * 1e3),
                 'latency_frames': got, 'rate_msg_per_s': float(rate),
                 'rate_frames': got_tp}
-            print(f'{stack:>4} {size:>8}: p50 {figures[f"{stack}_{size}"]["latency_p50_ms"]:.3f} ms'
+            print(f'{stack:>6} {size:>8}: p50 {figures[f"{stack}_{size}"]["latency_p50_ms"]:.3f} ms'
                   f'  p99 {figures[f"{stack}_{size}"]["latency_p99_ms"]:.3f} ms'
                   f'  {rate:,.0f} msg/s', flush=True)
-        ros, raw = figures[f'ros_{size}'], figures[f'raw_{size}']
+        ros, base = figures[f'ros_{size}'], figures[f'socket_{size}']
         figures[f'ratio_{size}'] = {
-            'p99_latency_ros_over_raw': ros['latency_p99_ms'] / raw['latency_p99_ms'],
-            'rate_raw_over_ros': raw['rate_msg_per_s'] / ros['rate_msg_per_s']}
+            'p99_latency_ros_over_socket': ros['latency_p99_ms'] / base['latency_p99_ms'],
+            'rate_socket_over_ros': base['rate_msg_per_s'] / ros['rate_msg_per_s']}
     small = figures['ros_96x96']
     report('ros_image_latency', figures, f'{small["latency_p99_ms"]:.3f}', 'ms',
            f'96x96 p99 one-way at 20 Hz; {small["rate_msg_per_s"]:,.0f} msg/s sustained; '
-           f'{figures["ratio_96x96"]["p99_latency_ros_over_raw"]:.2f}x raw p99, '
+           f'{figures["ratio_96x96"]["p99_latency_ros_over_socket"]:.2f}x the socket pair\'s p99, '
            f'640x480 {figures["ros_640x480"]["rate_msg_per_s"]:,.0f} msg/s')
 
 
