@@ -25,6 +25,10 @@
       <transport_descriptor>
         <transport_id>rlp_shm</transport_id>
         <type>SHM</type>
+        <!-- a 640x480 rgb8 image is 900 KiB: larger than the default 512 KiB segment it went
+             over UDP in fragments (110 msg/s sustained, measured; 415 with 8 MiB). tmpfs
+             pages are only used as they are written. -->
+        <segment_size>8388608</segment_size>
       </transport_descriptor>
     </transport_descriptors>
 
