@@ -5,8 +5,10 @@ The SPR vector env (fast renderer, 8 envs a worker), the paper recipe (CNN-LSTM,
 inference and the PPO update. Two set-ups:
   1 worker      in this process, for each torch thread count asked for
   N workers     `train --workers N` (N = cores), one thread each, read back from progress.csv
-Goal (issue 6): at least 400 frames/s on 2 CPU cores; the paper reports about 80 frames/s on
-8 processes and two GPUs.
+each at both precisions (Config.precision): fp32, the old path, as the baseline of the same
+run, and bf16 (the encoder and the cores' input projections under autocast).
+Goal (issue 14): at least 800 frames/s on 2 CPU cores (moonshot 1,000); the paper reports
+about 80 frames/s on 8 processes and two GPUs.
 """
 import csv
 import os
@@ -30,10 +32,10 @@ def split(frames, wall, env, infer, update):
             'other_ms_per_frame': 1e3 * (wall - env - infer - update) / frames}
 
 
-def one_worker(threads, rollout_frames, iterations, hidden=None):
+def one_worker(threads, rollout_frames, iterations, precision, hidden=None):
     torch.set_num_threads(threads)
     extra = {'hidden': hidden} if hidden else {}
-    cfg = recipe('paper', rollout_frames=rollout_frames, curriculum='sdc', **extra)
+    cfg = recipe('paper', rollout_frames=rollout_frames, curriculum='sdc', precision=precision, **extra)
     trainer = Trainer(cfg, threads=threads)            # as the CLI: rollouts on 1 thread
     trainer.train_iteration()                          # warm-up: allocations, oneDNN kernels
     env = infer = update = wall = 0.0
@@ -43,15 +45,17 @@ def one_worker(threads, rollout_frames, iterations, hidden=None):
         wall += time.perf_counter() - t0
         env, infer, update = env + m['env_time'], infer + m['inference_time'], update + m['update_time']
     trainer.env.close()
-    return {'setup': f'1 worker, {threads} thread(s)', 'workers': 1, 'threads': threads,
-            'hidden': cfg.hidden, **split(iterations * rollout_frames, wall, env, infer, update)}
+    return {'setup': f'1 worker, {threads} thread(s), {precision}', 'workers': 1, 'threads': threads,
+            'precision': precision, 'hidden': cfg.hidden,
+            **split(iterations * rollout_frames, wall, env, infer, update)}
 
 
-def n_workers(workers, rollout_frames, iterations, hidden=None):
+def n_workers(workers, rollout_frames, iterations, precision, hidden=None):
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, '-m', 'rlp_policy_pkg.train', '--workers', str(workers),
                '--rollout-frames', str(rollout_frames), '--frames', str((iterations + 1) * rollout_frames),
-               '--out', out, '--no-tensorboard', '--quiet', '--ckpt-every', '1000']
+               '--out', out, '--no-tensorboard', '--quiet', '--ckpt-every', '1000',
+               '--precision', precision]
         if hidden:
             cmd += ['--hidden', str(hidden)]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
@@ -60,8 +64,8 @@ def n_workers(workers, rollout_frames, iterations, hidden=None):
     total = lambda k: sum(float(r[k]) for r in rows)   # noqa: E731
     wall = sum(rollout_frames / float(r['fps']) for r in rows)
     # env and inference are the root's share; the other workers run theirs at the same time
-    return {'setup': f'{workers} workers (1 rollout thread each, {workers}-thread update)',
-            'workers': workers, 'threads': 1,
+    return {'setup': f'{workers} workers (1 rollout thread each, {workers}-thread update), {precision}',
+            'workers': workers, 'threads': 1, 'precision': precision,
             'hidden': hidden or recipe('paper').hidden,
             **split(len(rows) * rollout_frames, wall, total('env_time'), total('inference_time'),
                     total('update_time'))}
@@ -88,22 +92,27 @@ def main():
     cores = len(os.sched_getaffinity(0))
     gflops = machine_gflops()
     frames, iterations = (1024, 1) if args.quick else (4096, 2)
-    runs = [one_worker(t, frames // 2 if args.quick else frames, iterations, args.hidden)
-            for t in (args.threads or ([1] if args.quick else sorted({1, cores})))]
-    if cores > 1:
-        runs.append(n_workers(cores, frames, iterations, args.hidden))
+    runs = []
+    for precision in ('fp32', 'bf16'):        # the old path first: the baseline of this run
+        runs += [one_worker(t, frames // 2 if args.quick else frames, iterations, precision, args.hidden)
+                 for t in (args.threads or ([1] if args.quick else sorted({1, cores})))]
+        if cores > 1:
+            runs.append(n_workers(cores, frames, iterations, precision, args.hidden))
     for r in runs:
         print(f"{r['setup']}: {r['frames_per_s']:.0f} frames/s = env {r['env_ms_per_frame']:.2f} + "
               f"inference {r['inference_ms_per_frame']:.2f} + update {r['update_ms_per_frame']:.2f} + "
               f"other {r['other_ms_per_frame']:.2f} ms/frame")
     best = max(runs, key=lambda r: r['frames_per_s'])
-    report('train_throughput', {'runs': runs, 'best': best, 'goal_frames_per_s': 400,
-                                'paper_frames_per_s': 80, 'cores': cores, 'quick': args.quick,
-                                'rollout_frames': frames, 'load_average': os.getloadavg(),
-                                'matmul_gflops_1thread': gflops},
+    old = max((r for r in runs if r['precision'] == 'fp32'), key=lambda r: r['frames_per_s'])
+    report('train_throughput', {'runs': runs, 'best': best, 'old_path_best': old,
+                                'speedup_over_old_path': best['frames_per_s'] / old['frames_per_s'],
+                                'goal_frames_per_s': 800, 'paper_frames_per_s': 80, 'cores': cores,
+                                'quick': args.quick, 'rollout_frames': frames,
+                                'load_average': os.getloadavg(), 'matmul_gflops_1thread': gflops},
            f"{best['frames_per_s']:.0f}", 'frames/s',
-           f"{best['frames_per_s'] / 400:.2f}x the 400 frames/s goal, {best['frames_per_s'] / 80:.1f}x the "
-           f"paper's 80; {best['setup']} on {cores} cores ({gflops:.0f} GFLOP/s matmul); env {best['env_ms_per_frame']:.2f}, inference "
+           f"{best['frames_per_s'] / old['frames_per_s']:.2f}x the old fp32 path's "
+           f"{old['frames_per_s']:.0f} in the same run, {best['frames_per_s'] / 800:.2f}x the 800 frames/s goal; "
+           f"{best['setup']} on {cores} cores ({gflops:.0f} GFLOP/s matmul); env {best['env_ms_per_frame']:.2f}, inference "
            f"{best['inference_ms_per_frame']:.2f}, update {best['update_ms_per_frame']:.2f} ms/frame")
 
 

@@ -7,6 +7,7 @@ as the frame is read, before any conversion): perception_node compares it with t
 /rlp/episode stamp to tell frames of a new episode from older ones. A camera that vanishes is reopened
 every reopen_s; a file that ends is replayed when `loop` is true, else the node idles.
 """
+import array
 import sys
 
 import cv2
@@ -107,7 +108,7 @@ class CameraNode(Node):
         msg.encoding = 'rgb8'
         msg.is_bigendian = 0
         msg.step = msg.width * 3
-        msg.data = rgb.tobytes()
+        msg.data = array.array('B', rgb.tobytes())     # what rclpy stores: no per-element check
         self.pub.publish(msg)
         self.frames += 1
 

@@ -18,6 +18,7 @@ rate (frames per wall-clock second; each frame is 1/20 s of simulated time, so 2
 time), image_width, image_height, renderer (pybullet | fast). pattern, tau, size and
 renderer apply from the next /rlp/start; rate applies at once.
 """
+import array
 import math
 import sys
 
@@ -209,7 +210,7 @@ class SimNode(Node):
         msg.encoding = 'rgb8'
         msg.is_bigendian = 0
         msg.step = msg.width * 3
-        msg.data = img.tobytes()
+        msg.data = array.array('B', img.tobytes())     # what rclpy stores: no per-element check
         self.image_pub.publish(msg)
         js = JointState()
         js.header.stamp = stamp
