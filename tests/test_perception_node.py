@@ -241,3 +241,14 @@ def test_a_bad_prr_parameter_is_refused_at_start_up(context):
     with pytest.raises(ValueError, match='blur_ksize must be an odd positive integer'):
         PerceptionNode(context=context,
                        parameter_overrides=[Parameter('prr.blur_ksize', value=4)])
+
+
+def test_an_episode_stamped_in_the_future_is_refused_with_a_log_line(context, executor, scene, capfd):
+    rig = Rig(context, executor)
+    rig.send(rgb8(scene.render(dot_uv=START)))
+    rig.episode.publish(Header(stamp=Time(sec=2**31 - 1), frame_id='99'))
+    spin_until(executor, lambda: 'stamped' in capfd.readouterr().err)
+    assert rig.node.episode_id != '99'
+    key = rig.send(rgb8(scene.render(dot_uv=START)))     # frames still flow
+    assert key in rig.got['image']
+    rig.start_episode()                                  # and a sane episode still starts

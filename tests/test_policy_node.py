@@ -301,3 +301,25 @@ def test_process_exits_2_with_one_line_for_a_missing_model(tmp_path):
     assert proc.returncode == 2
     errors = [line for line in proc.stderr.splitlines() if 'policy_node' in line]
     assert errors == [f'policy_node: error: model not found: {tmp_path / "no.pt"}']
+
+
+def test_an_episode_stamped_in_the_future_is_refused(context, executor, capfd):
+    plant = Plant(executor)
+    node = policy_node(context, executor)
+    plant.connect()
+    plant.episode(1, sec=2**31 - 1)                      # 2038: everything would be 'old'
+    spin_until(executor, lambda: 'stamped' in capfd.readouterr().err)
+    assert not node.active and node.episodes == 0
+    plant.episode(2)                                     # a sane one still starts the graph
+    spin_until(executor, lambda: node.active and node.episodes == 1)
+
+
+def test_a_checkpoint_config_asking_for_huge_networks_is_refused_before_allocating(context, tmp_path):
+    import torch
+    from rlp_policy_pkg.policies import default_model_path
+    ckpt = torch.load(default_model_path(), map_location='cpu', weights_only=True)
+    ckpt['config']['hidden'] = 10 ** 7
+    torch.save(ckpt, tmp_path / 'huge.pt')
+    with pytest.raises(ValueError, match=r'hidden must be an integer in \[1, 2048\]'):
+        PolicyNode(context=context, parameter_overrides=[
+            Parameter('policy', value='rl'), Parameter('model', value=str(tmp_path / 'huge.pt'))])

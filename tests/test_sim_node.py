@@ -251,3 +251,55 @@ def test_ros2_run_sim_node_publishes_96x96_images(executor, ros2_process):
     spin_until(executor, lambda: len(sizes) >= 3, timeout=40)
     assert set(sizes) == {(96, 96, 'rgb8')}
     proc.wait_for_line(r'sim_node: pybullet renderer, 96x96')
+
+
+@pytest.mark.parametrize('name, value', [
+    ('pattern', 'superformula:m=0,n1=1'), ('pattern', 'superformula:m=inf,n1=1'),
+    ('pattern', 'superformula:m=5,n1=1,turns=inf'), ('pattern', 'superformula:m=5,n1=1,turns=1e12'),
+    ('pattern', 'superformula:m=5,n1=1,rho=exp900'), ('rate', 1.0e-300), ('rate', 1.0e-10)])
+def test_hostile_parameters_are_refused_and_the_node_keeps_running(sim, name, value):
+    node, probe = sim
+    result = node.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful and result.reason
+    probe.fresh_images(count=3)                               # still publishing
+    assert probe.start().success
+
+
+def write_png(path, ink_box=(30, 30, 70, 70)):
+    import cv2
+    img = np.full((100, 100), 255, np.uint8)
+    x0, y0, x1, y1 = ink_box
+    cv2.rectangle(img, (x0, y0), (x1, y1), 0, 3)
+    assert cv2.imwrite(str(path), img)
+
+
+def test_a_png_pattern_is_read_once_when_set(sim, tmp_path):
+    node, probe = sim
+    png = tmp_path / 'square.png'
+    write_png(png)
+    assert node.set_parameters([Parameter('pattern', value=str(png))])[0].successful
+    png.write_bytes(b'not a png any more')                    # replaced after it was set
+    for _ in range(2):
+        reply = probe.start()
+        assert reply.success and 'square.png' in reply.message
+    probe.fresh_images(count=2)
+
+
+def test_huge_or_fake_pngs_are_refused_from_their_header(sim, tmp_path):
+    node, _ = sim
+    huge = tmp_path / 'huge.png'
+    # a real PNG signature and IHDR for 20000 x 20000 px; the pixels are never read
+    huge.write_bytes(b'\x89PNG\r\n\x1a\n' + (13).to_bytes(4, 'big') + b'IHDR'
+                     + (20000).to_bytes(4, 'big') + (20000).to_bytes(4, 'big') + bytes(32))
+    result = node.set_parameters([Parameter('pattern', value=str(huge))])[0]
+    assert not result.successful and '20000 x 20000' in result.reason
+    fake = tmp_path / 'fake.png'
+    fake.write_bytes(b'GIF89a' + bytes(40))
+    result = node.set_parameters([Parameter('pattern', value=str(fake))])[0]
+    assert not result.successful and 'not a PNG' in result.reason
+
+
+def test_a_hostile_pattern_at_start_up_is_a_one_line_error(context):
+    with pytest.raises(ValueError, match='m=0 is outside'):
+        SimNode(context=context, parameter_overrides=[
+            Parameter('pattern', value='superformula:m=0,n1=1')])

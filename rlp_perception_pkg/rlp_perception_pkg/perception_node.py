@@ -44,6 +44,8 @@ OUTPUT_QOS = 10
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
+
 
 class ThrottledLog:
     """At most one warning per reason every `period` seconds, with a count of the rest."""
@@ -96,6 +98,13 @@ class PerceptionNode(Node):
         self.create_subscription(Header, '/rlp/episode', self.on_episode, EPISODE_QOS)
 
     def on_episode(self, msg):
+        ahead_s = (_ns(msg.stamp) - self.get_clock().now().nanoseconds) / 1e9
+        if ahead_s > EPISODE_MAX_AHEAD_S:
+            # Frames stamped before it would all be dropped: the graph would stall silently.
+            self.get_logger().warning(
+                f'ignored /rlp/episode {msg.frame_id!r}: stamped {ahead_s:.1f} s ahead of this '
+                f'node\'s clock (at most {EPISODE_MAX_AHEAD_S:g} s allowed)', throttle_duration_sec=2.0)
+            return
         if msg.frame_id != self.episode_id:
             self.episode_id = msg.frame_id
             self.episode_stamp_ns = _ns(msg.stamp)

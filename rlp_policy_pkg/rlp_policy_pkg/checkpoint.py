@@ -68,7 +68,7 @@ def load(path, kind=None):
     if missing:
         raise CheckpointError(f'checkpoint {path} lacks {", ".join(missing)}')
     try:
-        ckpt['config'] = Config.from_dict(ckpt['config'])
+        ckpt['config'] = Config.from_dict(ckpt['config']).check_sizes()
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f'checkpoint {path} has a bad config: {exc}') from None
     return ckpt

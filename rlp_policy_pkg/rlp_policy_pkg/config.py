@@ -58,7 +58,17 @@ class Config:
     ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see train.py)
     max_steps: int = 256           # frames an episode
 
+    def check_sizes(self):
+        """Bounds on what the config allocates: a checkpoint's config is checked before a
+        network is built from it (a hostile hidden = 10**7 would ask for ~15 GB)."""
+        for name, (lo, hi) in SIZE_BOUNDS.items():
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
+                raise ValueError(f'{name} must be an integer in [{lo}, {hi}], got {value!r}')
+        return self
+
     def validate(self, workers=1):
+        self.check_sizes()
         if self.network not in NETWORKS:
             raise ValueError(f'network must be one of {NETWORKS}, got {self.network!r}')
         if self.encoder not in ENCODERS:
@@ -98,6 +108,11 @@ class Config:
         # A field a saved config lacks predates it: it takes the value that run trained with.
         return cls(**{**LEGACY, **d})
 
+
+SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
+               'rollout_frames': (1, 1 << 22), 'minibatch_frames': (1, 1 << 20),
+               'epochs': (1, 1000), 'envs_per_worker': (1, 1024), 'max_steps': (1, 1 << 20),
+               'ckpt_every': (1, 1 << 20)}
 
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False}

@@ -51,6 +51,8 @@ EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOG_PERIOD_S = 2.0
 
+EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
+
 
 class PolicyNode(Node):
 
@@ -113,6 +115,13 @@ class PolicyNode(Node):
         return response
 
     def on_episode(self, msg):
+        ahead_s = (_ns(msg.stamp) - self.get_clock().now().nanoseconds) / 1e9
+        if ahead_s > EPISODE_MAX_AHEAD_S:
+            # Frames stamped before it would all be dropped: the graph would stall silently.
+            self.get_logger().warning(
+                f'ignored /rlp/episode {msg.frame_id!r}: stamped {ahead_s:.1f} s ahead of this '
+                f'node\'s clock (at most {EPISODE_MAX_AHEAD_S:g} s allowed)', throttle_duration_sec=2.0)
+            return
         if msg.frame_id != self._last_episode_id:
             self._last_episode_id = msg.frame_id
             self._episode_stamp = _ns(msg.stamp)

@@ -26,6 +26,12 @@ STROKE_WIDTH = 0.02        # m
 BOARD_SIZE = 0.5           # m, square board
 FIT_RADIUS = CIRCLE_DIAMETER / 2 - STROKE_WIDTH / 2   # centre lines end here
 SAMPLES_PER_TURN = 1440
+# Bounds on user input, so that no spec or file can exhaust memory or overflow (ValueError).
+SUPERFORMULA_BOUNDS = {'m': (1e-3, 64.0), 'n1': (-100.0, 100.0), 'n2': (-100.0, 100.0),
+                       'n3': (-100.0, 100.0), 'a': (1e-3, 100.0), 'b': (1e-3, 100.0),
+                       'turns': (1e-3, 50.0)}
+EXP_RHO_MAX = 2.0          # rho = exp(K phi), |K| <= 2
+MAX_PNG_PIXELS = 4096 * 4096
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -96,7 +102,13 @@ def _rho(kind, phi, m):
     if kind == 'cos':
         return np.cos(m * phi)
     if kind.startswith('exp'):
-        return np.exp(float(kind[3:]) * phi)
+        try:
+            k = float(kind[3:])
+        except ValueError:
+            raise ValueError(f'rho expK needs a number K, got {kind!r}') from None
+        if not abs(k) <= EXP_RHO_MAX:
+            raise ValueError(f'rho expK needs |K| <= {EXP_RHO_MAX:g}, got {kind!r}')
+        return np.exp(k * phi)
     raise ValueError(f'rho must be 1, phi, cos or expK, got {kind!r}')
 
 
@@ -139,7 +151,10 @@ def superformula_pattern(name, m, n1, n2, n3, a=1.0, b=1.0, rho='1', turns=None,
     if turns is None:
         turns = closing_turns(m, n2, n3, a, b, rho) if closes else {'phi': 3}.get(rho, 2)
     phi = np.linspace(0.0, 2 * np.pi * turns, int(SAMPLES_PER_TURN * turns) + 1)
-    r = _rho(rho, phi, m) * superformula(phi, m, n1, n2, n3, a, b)
+    with np.errstate(all='ignore'):
+        r = _rho(rho, phi, m) * superformula(phi, m, n1, n2, n3, a, b)
+    if not np.all(np.isfinite(r)) or not np.max(np.abs(r)) > 0:
+        raise ValueError(f'superformula {name!r}: the radius is not finite and positive everywhere')
     pts = np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
     closed = closes and float(turns) == closing_turns(m, n2, n3, a, b, rho)
     if closed:
@@ -218,15 +233,30 @@ def parse_superformula(spec):
         turns = float(kv['turns']) if 'turns' in kv else None
     except KeyError as e:
         raise ValueError(f'superformula spec needs {e.args[0]}=') from None
+    except ValueError:
+        raise ValueError(f'superformula values must be numbers: {spec!r}') from None
+    values = dict(m=m, n1=n1, n2=n2, n3=n3, a=a, b=b, **({} if turns is None else {'turns': turns}))
+    for key, value in values.items():
+        lo, hi = SUPERFORMULA_BOUNDS[key]
+        if not lo <= value <= hi:            # NaN fails too
+            raise ValueError(f'superformula {key}={value:g} is outside [{lo:g}, {hi:g}]')
+    if abs(n1) < 1e-3:
+        raise ValueError('superformula needs n1 != 0')
     rho = kv.get('rho', '1')
     _rho(rho, np.zeros(1), m)              # validates rho
-    if n1 == 0 or a <= 0 or b <= 0 or (turns is not None and turns <= 0):
-        raise ValueError('superformula needs n1 != 0, a, b > 0 and turns > 0')
-    return superformula_pattern(spec, m, n1, n2, n3, a, b, rho, turns)
+    try:
+        pattern = superformula_pattern(spec, m, n1, n2, n3, a, b, rho, turns)
+    except (OverflowError, ZeroDivisionError, FloatingPointError) as e:
+        raise ValueError(f'superformula {spec!r} cannot be drawn: {e}') from None
+    return pattern
 
 
 def load_png(path):
     """A PNG of dark strokes on a light ground -> bitmap Pattern fitted to the circle."""
+    width, height = png_size(path)
+    if width * height > MAX_PNG_PIXELS:
+        raise ValueError(f'{path!r} is {width} x {height} px; at most {MAX_PNG_PIXELS // 2**20} Mpx, '
+                         'scale it down first')
     gray = cv2.imread(os.fspath(path), cv2.IMREAD_GRAYSCALE)
     if gray is None:
         raise ValueError(f'cannot read image {path!r}')
@@ -243,6 +273,18 @@ def load_png(path):
     canvas[np.round(rows - cr).astype(int) + half, np.round(cols - cc).astype(int) + half] = True
     return Pattern(os.fspath(path), bitmap=canvas, closed=False,
                    metres_per_px=(CIRCLE_DIAMETER / 2) / radius)
+
+
+def png_size(path):
+    """(width, height) from a PNG's header, read before any pixel is (ValueError if not a PNG)."""
+    try:
+        with open(path, 'rb') as f:
+            head = f.read(24)
+    except OSError as e:
+        raise ValueError(f'cannot read image {path!r}: {e.strerror}') from None
+    if len(head) < 24 or head[:8] != b'\x89PNG\r\n\x1a\n' or head[12:16] != b'IHDR':
+        raise ValueError(f'{path!r} is not a PNG file')
+    return int.from_bytes(head[16:20], 'big'), int.from_bytes(head[20:24], 'big')
 
 
 def resolve(spec):

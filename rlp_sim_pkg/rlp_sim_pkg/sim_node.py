@@ -46,13 +46,16 @@ EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+MIN_RATE, MAX_RATE = 0.1, 1000.0       # frames per wall-clock second
+
+
 def check_parameter(name, value):
     """None if `value` is acceptable for parameter `name`, else the reason."""
     if name == 'pattern':
         try:
             P.resolve(value)
-        except (ValueError, TypeError) as e:
-            return str(e)
+        except (ValueError, TypeError, OverflowError, MemoryError) as e:
+            return str(e) or type(e).__name__
     elif name == 'tau':
         if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
             return f'tau must be a number in [0, 1], got {value!r}'
@@ -60,8 +63,8 @@ def check_parameter(name, value):
         if not isinstance(value, int) or value < 0:
             return f'seed must be an integer >= 0, got {value!r}'
     elif name == 'rate':
-        if not isinstance(value, (int, float)) or not 0.0 < value <= 1000.0:
-            return f'rate must be in (0, 1000] frames/s, got {value!r}'
+        if not isinstance(value, (int, float)) or not MIN_RATE <= value <= MAX_RATE:
+            return f'rate must be in [{MIN_RATE:g}, {MAX_RATE:g}] frames/s, got {value!r}'
     elif name in ('image_width', 'image_height'):
         if not isinstance(value, int) or not 8 <= value <= MAX_IMAGE_SIDE:
             return f'{name} must be an integer in [8, {MAX_IMAGE_SIDE}], got {value!r}'
@@ -83,6 +86,8 @@ class SimNode(Node):
             reason = check_parameter(name, self.get_parameter(name).value)
             if reason:
                 raise ValueError(reason)
+        # Parsed (a PNG read) once, when set: /rlp/start never reads a file again.
+        self._pattern = P.resolve(self.get_parameter('pattern').value)
         self._seed_given = True
         self._episode_seed = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -125,7 +130,7 @@ class SimNode(Node):
         else:
             self._episode_seed += 1
         self._seed_given = False
-        self.frame = self.world.reset(self._episode_seed, float(par['tau']), par['pattern'])
+        self.frame = self.world.reset(self._episode_seed, float(par['tau']), self._pattern)
         self.targets = self.frame.joints.copy()
         self.laser_requested = self.laser_lit = False
         return par
@@ -147,10 +152,19 @@ class SimNode(Node):
         return response
 
     def _on_set_parameters(self, params):
+        pattern = None
         for p in params:
+            if p.name == 'pattern':
+                try:
+                    pattern = P.resolve(p.value)
+                except (ValueError, TypeError, OverflowError, MemoryError) as e:
+                    return SetParametersResult(successful=False, reason=str(e) or type(e).__name__)
+                continue
             reason = check_parameter(p.name, p.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
+        if pattern is not None:
+            self._pattern = pattern
         for p in params:
             if p.name == 'seed':
                 self._seed_given = True
