@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from rclpy_helpers import spin_for, spin_until
+from rclpy_helpers import spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_driver_pkg'))
 
@@ -53,9 +53,8 @@ def test_video_file_frames_in_order(context, executor, tmp_path):
     video = tmp_path / 'pattern.avi'
     write_video(video)
     camera, images = start(context, executor, video)
-    spin_until(executor, lambda: camera.finished, timeout=10.0)
-    spin_for(executor, 0.2)                                  # the last frames in flight
-    assert len(images) == FRAMES
+    spin_until(executor, lambda: camera.finished and len(images) >= FRAMES, timeout=10.0)
+    assert len(images) == FRAMES                             # finished: no frame after them
     first = images[0]
     assert (first.encoding, first.width, first.height, first.step) == ('rgb8', 32, 24, 32 * 3)
     assert first.header.frame_id == 'camera'
@@ -78,7 +77,7 @@ def test_loop_replays_the_file(context, executor, tmp_path):
 def test_missing_camera_is_retried_until_it_appears(context, executor, tmp_path):
     video = tmp_path / 'later.avi'
     camera, images = start(context, executor, video)
-    spin_for(executor, 0.3)
+    spin_until(executor, lambda: camera.open_attempts >= 2, timeout=10.0)    # retried, in vain
     assert images == [] and camera.cap is None and not camera.finished
     write_video(video)                                       # the camera comes (back)
     spin_until(executor, lambda: len(images) >= 5, timeout=10.0)

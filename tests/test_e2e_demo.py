@@ -4,6 +4,8 @@ started and exits 0. The ros2_process fixture stops anything left whatever happe
 """
 import csv
 
+import pytest
+
 from test_cli_support import wait_gone
 
 
@@ -28,3 +30,13 @@ def test_demo_writes_its_outputs_and_leaves_no_process(ros2_process, tmp_path):
     assert 250 <= len(trajectory) <= 260 and 'pan_rad' in trajectory[0]
     assert (out / rows[0]['figure']).stat().st_size > 1000
     assert '| (a) circle |' in (out / 'summary.md').read_text()
+
+
+@pytest.mark.parametrize('args, words', [(['--episodes', '-3'], '--episodes must be >= 0'),
+                                         (['--tau', '2'], '--tau must lie in [0, 1]'),
+                                         (['--pattern', ''], 'no pattern')])
+def test_bad_demo_arguments_exit_2_before_starting_anything(args, words, capsys, tmp_path):
+    from rlp_policy_pkg.demo import main
+    assert main(args + ['--out', str(tmp_path / 'out')]) == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()

@@ -185,3 +185,23 @@ def test_imitation_logs_get_a_heldout_figure_and_ppo_logs_do_not(tmp_path):
     assert [os.path.basename(p) for p in written] == \
         ['learning_curve.png', 'tau.png', 'heldout_remaining.png']
     assert (tmp_path / 'b' / 'heldout_remaining.png').read_bytes()[:4] == b'\x89PNG'
+
+
+def test_one_pattern_list_syntax_with_superformula_specs_and_pngs(tmp_path, capsys):
+    import cv2
+    png = tmp_path / 'box.png'
+    img = np.full((80, 80), 255, np.uint8)
+    cv2.rectangle(img, (20, 20), (60, 60), 0, 4)
+    cv2.imwrite(str(png), img)
+    spec = 'superformula:m=5,n1=2,n2=7,n3=7'
+    assert E.parse_patterns(f'circle,{spec},{png},spark') == ['circle', spec, str(png), 'spark']
+    assert E.parse_patterns(f'unlearned,{spec}')[-1] == spec
+    with pytest.raises(ValueError, match='no pattern'):
+        E.parse_patterns('')
+    assert E.main(['--policy', 'servo', '--patterns', '', '--no-progress']) == 2
+    assert 'no pattern' in capsys.readouterr().err
+    # What README promises: a spec works wherever a pattern name does.
+    assert E.main(['--policy', 'servo', '--patterns', spec, '--episodes', '1', '--tau', '0',
+                   '--out', str(tmp_path / 'eval'), '--no-progress']) == 0
+    out = capsys.readouterr().out
+    assert 'unlearned remaining GT' in out and 'inf' not in out    # the group run, no other

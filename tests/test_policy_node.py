@@ -19,7 +19,7 @@ from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
-from rclpy_helpers import spin_for, spin_until
+from rclpy_helpers import spin_until
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PKGS = [str(ROOT / p) for p in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg')]
@@ -160,8 +160,8 @@ def test_laser_only_during_an_episode(context, executor):
     node = policy_node(context, executor, episode_frames=3)
     plant.connect()
     plant.send()                                        # no episode yet: ignored
-    spin_for(executor, 0.3)
-    assert not plant.commands and True not in plant.lasers
+    spin_until(executor, lambda: node.images_received == 1)
+    assert node.frames == 0 and not node.active
     plant.start()
     for frame in range(1, 4):
         plant.send()
@@ -169,8 +169,9 @@ def test_laser_only_during_an_episode(context, executor):
         plant.step()
     spin_until(executor, lambda: plant.lasers and plant.lasers[-1] is False)
     plant.send()                                        # after the episode: ignored
-    spin_for(executor, 0.3)
-    assert len(plant.commands) == 3 and plant.lasers[-1] is False
+    spin_until(executor, lambda: node.images_received == 5)
+    assert node.frames == 3 and len(plant.commands) == 3 and plant.lasers[-1] is False
+    assert plant.lasers.count(True) == 3                # one per command, none before
     assert not node.active
 
 
@@ -180,8 +181,9 @@ def test_episode_signal_starts_each_new_value_once(context, executor):
     node = policy_node(context, executor)
     plant.connect()
     spin_until(executor, lambda: node.episodes == 1)
+    seen = node.episode_messages
     plant.episode(5)                                    # the same episode again
-    spin_for(executor, 0.3)
+    spin_until(executor, lambda: node.episode_messages > seen)
     assert node.episodes == 1
     plant.episode(6)
     spin_until(executor, lambda: node.episodes == 2)
@@ -197,8 +199,8 @@ def test_images_stamped_before_the_episode_are_ignored(context, executor):
     spin_until(executor, lambda: node.active)
     for _ in range(2):                                  # stamps 1 and 2: the old scene
         plant.send()
-    spin_for(executor, 0.3)
-    assert not plant.commands and node.frames == 0
+    spin_until(executor, lambda: node.images_received == 2)
+    assert node.frames == 0
     stamp = plant.send()                                # stamp 3: the episode's first frame
     command = plant.wait_command(1)
     assert stamp == 3 and command.header.stamp.sec == 3
@@ -323,3 +325,9 @@ def test_a_checkpoint_config_asking_for_huge_networks_is_refused_before_allocati
     with pytest.raises(ValueError, match=r'hidden must be an integer in \[1, 2048\]'):
         PolicyNode(context=context, parameter_overrides=[
             Parameter('policy', value='rl'), Parameter('model', value=str(tmp_path / 'huge.pt'))])
+
+
+def test_negative_episode_frames_are_refused(context):
+    with pytest.raises(ValueError, match='episode_frames must be an integer >= 0'):
+        PolicyNode(context=context, parameter_overrides=[
+            Parameter('policy', value='servo'), Parameter('episode_frames', value=-3)])

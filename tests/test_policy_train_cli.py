@@ -205,3 +205,16 @@ def test_init_refuses_a_conflicting_width_and_resume_together(tmp_path, capsys):
     assert 'not both' in capsys.readouterr().err
     assert main([*TOY, '--out', str(tmp_path / 'c'), '--init', str(tmp_path / 'none.pt')]) == 2
     assert 'no such file' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--seq-len', '0'], 'seq_len must be an integer'),
+    (['--patterns', 'nosuch'], "unknown pattern 'nosuch'"),
+    (['--frames', '0'], 'less than one rollout'),
+    (['--hidden', '100000000'], 'hidden must be an integer')])
+def test_bad_arguments_are_one_line_errors_and_write_nothing(tmp_path, capsys, args, words):
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out)] + args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('train: error:') and words in err[0]
+    assert not out.exists() or not any(out.iterdir())

@@ -303,3 +303,13 @@ def test_a_hostile_pattern_at_start_up_is_a_one_line_error(context):
     with pytest.raises(ValueError, match='m=0 is outside'):
         SimNode(context=context, parameter_overrides=[
             Parameter('pattern', value='superformula:m=0,n1=1')])
+
+
+def test_the_first_start_uses_the_seed_parameter(executor):
+    """sim.launch.py's seed:= is the first episode's seed (the start-up scene is none)."""
+    node = SimNode(context=executor.context, parameter_overrides=[
+        Parameter('rate', value=50.0), Parameter('renderer', value='fast'), Parameter('seed', value=5)])
+    executor.add_node(node)
+    probe = Probe(executor)
+    assert 'seed 5' in probe.start().message
+    assert 'seed 6' in probe.start().message

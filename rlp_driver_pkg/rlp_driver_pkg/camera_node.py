@@ -54,6 +54,7 @@ class CameraNode(Node):
         self.cap = None
         self.finished = False
         self.frames = 0
+        self.open_attempts = 0
         self.next_open_ns = 0
         self.create_timer(1.0 / rate_hz, self.tick)
         self.get_logger().info(f'camera {self.device!r} -> /camera/image_raw, '
@@ -75,6 +76,7 @@ class CameraNode(Node):
         now = self.get_clock().now().nanoseconds
         if now < self.next_open_ns:
             return False
+        self.open_attempts += 1
         self.cap = open_capture(self.device)
         if self.cap is None:
             self.next_open_ns = now + int(self.reopen_s * 1e9)

@@ -81,6 +81,8 @@ class DriverNode(Node):
             raise ValueError(f'joint_min/joint_max need one value per joint in {self.joint_names}, min <= max')
         if not 0.0 < self.watchdog_s <= 1.0:
             raise ValueError(f'watchdog_ms must be in (0, 1000], got {self.watchdog_s * 1000:g}')
+        if not 1.0 <= poll_hz <= 2000.0:
+            raise ValueError(f'poll_hz must be in [1, 2000], got {poll_hz:g}')
         self.limits = list(zip(mins, maxs))
         self.gate = LaserGate(self.watchdog_s)
 
@@ -106,7 +108,8 @@ class DriverNode(Node):
         self.hello_sent_at = 0.0
         self.last_rx = 0.0
         self.counts = {'reconnects': 0, 'rejected_commands': 0, 'clamped_commands': 0,
-                       'withheld_commands': 0, 'board_errors': 0, 'bad_telemetry': 0}
+                       'withheld_commands': 0, 'board_errors': 0, 'bad_telemetry': 0,
+                       'open_failures': 0}
         self.get_logger().info(f'driving the board on {self.port} at {self.baud} baud')
 
     # --- commands from ROS ---------------------------------------------------------
@@ -206,6 +209,7 @@ class DriverNode(Node):
         try:
             self.link.open()
         except LinkError as e:
+            self.counts['open_failures'] += 1
             self._retry_later(str(e))
             return
         self.state = CONNECTING

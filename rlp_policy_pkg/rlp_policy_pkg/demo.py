@@ -58,7 +58,8 @@ AFTER_FRAMES = 3                # frames after the episode's end, so the last ou
 def build_parser():
     p = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
     p.add_argument('--pattern', default='learned',
-                   help="comma-separated patterns, or 'learned' (default), 'unlearned', 'all'")
+                   help='comma-separated names, groups (learned: the default, unlearned, all), '
+                        'superformula specs or PNG paths')
     p.add_argument('--tau', type=float, default=1.0, help='randomization level (default 1)')
     p.add_argument('--episodes', type=int, default=0,
                    help='number of episodes (default: one per pattern; patterns repeat)')
@@ -302,6 +303,10 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         patterns = parse_patterns(args.pattern)
+        if args.episodes < 0:
+            raise ValueError(f'--episodes must be >= 0 (0: one per pattern), got {args.episodes}')
+        if not 0.0 <= args.tau <= 1.0:
+            raise ValueError(f'--tau must lie in [0, 1], got {args.tau}')
     except ValueError as e:
         print(f'demo: {e}', file=sys.stderr)
         return 2

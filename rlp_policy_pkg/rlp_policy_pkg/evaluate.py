@@ -34,7 +34,7 @@ import numpy as np
 from tqdm import tqdm
 
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
-from rlp_sim_pkg.patterns import LEARNED, PATTERNS, UNLEARNED, resolve
+from rlp_sim_pkg.patterns import LEARNED, PATTERNS, UNLEARNED, parse_list
 
 from . import evaluation_figures as figs
 from .evaluation_figures import paper_label
@@ -68,15 +68,9 @@ def episode_seed(pattern, episode, base_seed=0):
 
 
 def parse_patterns(spec):
-    """'learned', 'unlearned', 'all' or a comma-separated list of pattern specs."""
-    groups = {'learned': list(LEARNED), 'unlearned': list(UNLEARNED),
-              'all': list(LEARNED) + list(UNLEARNED)}
-    if spec in groups:
-        return groups[spec]
-    names = [s.strip() for s in spec.split(',') if s.strip()]
-    for name in names:
-        resolve(name)              # ValueError names the bad one
-    return names
+    """The CLIs' pattern list (rlp_sim_pkg.patterns.parse_list): names, groups, superformula
+    specs and PNG paths, comma-separated."""
+    return parse_list(spec)
 
 
 def is_learned(pattern):
@@ -373,7 +367,8 @@ def build_parser():
                    help='names for the policies in tables and eval_summary.json '
                         '(default: servo, or the checkpoint file name)')
     p.add_argument('--patterns', default='all',
-                   help="learned | unlearned | all | comma-separated names (default all)")
+                   help='comma-separated names, groups (learned, unlearned, all), superformula '
+                        'specs or PNG paths (default all)')
     p.add_argument('--episodes', type=int, default=50, help='episodes per pattern (default 50)')
     p.add_argument('--tau', type=float, nargs='+', default=[0.0, 1.0],
                    help='randomization levels (default 0 1)')
@@ -459,11 +454,13 @@ def evaluate_policies(policies, patterns, args):
     for policy in policies:
         for tau in args.tau:
             s = new[policy.name][f'{tau:.1f}']
-            print(f'{policy.name} tau={tau:.1f}: learned remaining GT '
-                  f'{_fmt(s["learned_mean_remaining_gt"], "")} PRR '
-                  f'{_fmt(s["learned_mean_remaining_prr"], "")}, unlearned GT '
-                  f'{_fmt(s["unlearned_mean_remaining_gt"], "")}, learned Hausdorff '
-                  f'{_fmt(s["learned_mean_hausdorff"], "hausdorff")}')
+            parts = []                      # only the groups that were run
+            for group in ('learned', 'unlearned'):
+                if s.get(f'{group}_patterns'):
+                    parts.append(f'{group} remaining GT {_fmt(s[f"{group}_mean_remaining_gt"], "")} '
+                                 f'PRR {_fmt(s[f"{group}_mean_remaining_prr"], "")}, Hausdorff '
+                                 f'{_fmt(s[f"{group}_mean_hausdorff"], "hausdorff")}')
+            print(f'{policy.name} tau={tau:.1f}: ' + '; '.join(parts))
     print(f'tables: {tables}')
 
 

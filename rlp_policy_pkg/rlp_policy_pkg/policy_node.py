@@ -63,6 +63,8 @@ class PolicyNode(Node):
         device = self.declare_parameter('device', 'cpu').value
         deterministic = self.declare_parameter('deterministic', True).value
         self.episode_frames = self.declare_parameter('episode_frames', 256).value
+        if not isinstance(self.episode_frames, int) or self.episode_frames < 0:
+            raise ValueError(f'episode_frames must be an integer >= 0 (0: no limit), got {self.episode_frames!r}')
         if policy not in ('rl', 'servo'):
             raise ValueError(f"policy must be 'rl' or 'servo', got {policy!r}")
         if device not in ('cpu', 'cuda') and not str(device).startswith('cuda:'):
@@ -82,6 +84,8 @@ class PolicyNode(Node):
         self.joints = None           # latest (pan, tilt) from /joint_states
         self.joints_stamp = None     # and its header stamp (ns)
         self._held = None            # an episode's first image, waiting for its joints
+        self.images_received = 0                 # every /prr/image, used or not
+        self.episode_messages = 0                # every /rlp/episode, new or not
         self.dropped = collections.Counter()     # reason -> images skipped
         self.unsafe = collections.Counter()      # reason -> frames with the laser kept off
         self._last_episode_id = None
@@ -115,6 +119,7 @@ class PolicyNode(Node):
         return response
 
     def on_episode(self, msg):
+        self.episode_messages += 1
         ahead_s = (_ns(msg.stamp) - self.get_clock().now().nanoseconds) / 1e9
         if ahead_s > EPISODE_MAX_AHEAD_S:
             # Frames stamped before it would all be dropped: the graph would stall silently.
@@ -146,6 +151,7 @@ class PolicyNode(Node):
 
     # ---- images -------------------------------------------------------------------------
     def on_image(self, msg):
+        self.images_received += 1
         if not self.active:
             return
         if self._episode_stamp is not None and _ns(msg.header.stamp) < self._episode_stamp:

@@ -34,6 +34,7 @@ import time
 
 import numpy as np
 import torch
+from rlp_sim_pkg.patterns import parse_list
 
 from . import checkpoint as ckpt_io
 from . import ppo
@@ -316,7 +317,8 @@ def build_parser():
     p.add_argument('--critic-lr', type=float, help='default 1e-3 (paper)')
     p.add_argument('--precision', choices=('auto', 'bf16', 'fp32'),
                    help='bf16: encoder and input projections in bfloat16 (default auto: where fast)')
-    p.add_argument('--patterns', help='comma-separated pattern names (default: the learned set)')
+    p.add_argument('--patterns', help='comma-separated names, groups, superformula specs or PNG paths '
+                                      '(default: the learned set)')
     p.add_argument('--out', default=None, help='output directory (default runs/<curriculum>_s<seed>)')
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
                    help='continue from CHECKPOINT (default: OUT/checkpoint.pt)')
@@ -393,6 +395,10 @@ def main(argv=None):
     try:
         cfg, overrides = config_from_args(args)
         cfg.validate(world)
+        if cfg.total_frames < cfg.rollout_frames:
+            raise ValueError(f'--frames {cfg.total_frames} is less than one rollout '
+                             f'({cfg.rollout_frames} frames): nothing would be trained')
+        patterns = parse_list(args.patterns) if args.patterns else None
         device = resolve_device(args.device, local_rank)
     except ValueError as exc:
         return fail(str(exc))
@@ -444,7 +450,6 @@ def main(argv=None):
 
     log = None
     try:
-        patterns = args.patterns.split(',') if args.patterns else None
         trainer = Trainer(cfg, comm, device, env_kind=args.env, patterns=patterns, stop=stop,
                           threads=threads)
         if ckpt is not None:

@@ -287,6 +287,38 @@ def png_size(path):
     return int.from_bytes(head[16:20], 'big'), int.from_bytes(head[20:24], 'big')
 
 
+GROUPS = ('learned', 'unlearned', 'all')
+
+
+def parse_list(text):
+    """The one pattern-list syntax of every CLI: comma-separated items, each a pattern name,
+    a group (learned, unlearned, all), a superformula spec or a PNG path. A superformula's
+    own commas are kept: an item with '=' continues the spec before it, as in
+    'circle,superformula:m=5,n1=2,n2=7,n3=7,spark'. -> list of specs, each checked
+    (ValueError names the bad one)."""
+    items = []
+    for chunk in (c.strip() for c in str(text).split(',')):
+        if not chunk:
+            continue
+        if '=' in chunk and not chunk.startswith('superformula:') and items \
+                and items[-1].startswith('superformula:'):
+            items[-1] += ',' + chunk
+        else:
+            items.append(chunk)
+    groups = {'learned': list(LEARNED), 'unlearned': list(UNLEARNED),
+              'all': list(LEARNED) + list(UNLEARNED)}
+    specs = []
+    for item in items:
+        if item in groups:
+            specs += groups[item]
+        else:
+            resolve(item)
+            specs.append(item)
+    if not specs:
+        raise ValueError(f'no pattern given in {text!r}: name at least one (or learned, unlearned, all)')
+    return specs
+
+
 def resolve(spec):
     """A pattern name, a superformula spec or a PNG path -> Pattern (ValueError otherwise)."""
     if isinstance(spec, Pattern):

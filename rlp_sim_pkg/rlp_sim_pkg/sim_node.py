@@ -108,6 +108,7 @@ class SimNode(Node):
         self.laser_lit = False                 # the laser in the last frame
         self.watchdog_trips = 0
         self._new_episode()
+        self._seed_given = True     # the start-up scene is no episode: the first /rlp/start uses `seed`
         self.timer = None
         self._start_timer(self.get_parameter('rate').value)
         self.get_logger().info(

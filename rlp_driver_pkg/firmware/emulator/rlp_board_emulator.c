@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <poll.h>
+#include <sys/stat.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -147,6 +148,28 @@ static int open_pty(char *slave_path, size_t size, int *slave_fd)
     return master;
 }
 
+/* --link may replace a symlink (a previous run's), never a file or directory. */
+static int replaceable_link(const char *path)
+{
+    struct stat st;
+    if (lstat(path, &st) != 0)
+        return errno == ENOENT ? 1 : (perror("rlp_board_emulator: --link"), 0);
+    if (S_ISLNK(st.st_mode))
+        return 1;
+    fprintf(stderr, "rlp_board_emulator: --link %s exists and is not a symlink; not replacing it\n", path);
+    return 0;
+}
+
+static int points_to(const char *link, const char *target)
+{
+    char buf[256];
+    ssize_t n = readlink(link, buf, sizeof buf - 1);
+    if (n < 0)
+        return 0;
+    buf[n] = '\0';
+    return strcmp(buf, target) == 0;
+}
+
 static void usage(void)
 {
     fprintf(stderr,
@@ -218,6 +241,8 @@ int main(int argc, char **argv)
         }
     }
 
+    if (link_path && !replaceable_link(link_path))
+        return 2;
     master = open_pty(slave_path, sizeof slave_path, &slave);
     if (master < 0)
         return 1;
@@ -281,7 +306,7 @@ int main(int argc, char **argv)
             break;       /* nobody reading is fine (EAGAIN); anything else ends us */
     }
 
-    if (link_path)
+    if (link_path && points_to(link_path, slave_path))   /* ours still: not a successor's */
         unlink(link_path);
     close(slave);
     close(master);
