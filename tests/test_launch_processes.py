@@ -9,6 +9,8 @@ import statistics
 import time
 import uuid
 
+import pytest
+
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -159,3 +161,15 @@ def test_invalid_choice_and_show_args(tmp_path):
     assert shown.stdout.splitlines() == [
         "Arguments (pass arguments as '<name>:=<value>'):", '', "    'greeting':",
         "        What to say. Valid choices are: ['hello', 'bye']", "        (default: 'hello')"]
+
+
+@pytest.mark.parametrize('argument, words', [('pattern:=superformula:m=0,n1=1', 'm=0 is outside'),
+                                             ('rate:=1e-300', 'rate must be in'),
+                                             ('tau:=abc', 'is not a float')])
+def test_bad_sim_launch_arguments_are_one_line_before_any_process(argument, words):
+    from test_cli_support import run_ros2
+    proc = run_ros2('launch', 'rlp_sim_pkg', 'sim.launch.py', argument)
+    out = proc.stdout + proc.stderr
+    errors = [line for line in out.splitlines() if '[ERROR]' in line]
+    assert proc.returncode != 0 and len(errors) == 1 and words in errors[0], out
+    assert 'sim_node-1' not in out and 'Traceback' not in out       # nothing was started

@@ -17,6 +17,22 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 
+def check_arguments(context):
+    """Bad arguments end the launch with one line before any process starts."""
+    from rlp_sim_pkg.sim_node import check_parameter
+    kinds = {'pattern': str, 'tau': float, 'seed': int, 'renderer': str, 'rate': float}
+    for name, kind in kinds.items():
+        text = LaunchConfiguration(name).perform(context)
+        try:
+            value = kind(text)
+        except ValueError:
+            raise RuntimeError(f'sim.launch.py: {name}:={text!r} is not a {kind.__name__}') from None
+        reason = check_parameter(name, value)
+        if reason:
+            raise RuntimeError(f'sim.launch.py: {name}:={text}: {reason}')
+    return []
+
+
 def policy_node(context):
     # Only what the user gave: an empty argument means "the node's own default".
     params = {name: LaunchConfiguration(name).perform(context) for name in ('policy', 'model')}
@@ -51,6 +67,7 @@ def generate_launch_description():
         arg('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
         arg('policy', '', "rl | servo (empty: policy_node's default, rl)"),
         arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
+        OpaqueFunction(function=check_arguments),
         Node(package='rlp_sim_pkg', executable='sim_node', name='sim_node', output='screen',
              parameters=[{
                  'pattern': ParameterValue(LaunchConfiguration('pattern'), value_type=str),
