@@ -11,7 +11,8 @@ and pybullet's nearest-texel sampling and the fast renderer start from the same 
 
 Wherever a pattern name is accepted, `resolve()` also takes
   superformula:m=5,n1=2,n2=7,n3=7[,a=1,b=1,rho=1|exp0.2|phi|cos,turns=1]
-and the path of a PNG of dark strokes on a light ground (its ink is fitted to the circle).
+and the path of a PNG of dark strokes on a light ground: its strokes are thinned to their
+centre lines, fitted to the circle and redrawn at STROKE_WIDTH, as the built-ins are drawn.
 """
 import dataclasses
 import math
@@ -32,6 +33,9 @@ SUPERFORMULA_BOUNDS = {'m': (1e-3, 64.0), 'n1': (-100.0, 100.0), 'n2': (-100.0, 
                        'turns': (1e-3, 50.0)}
 EXP_RHO_MAX = 2.0          # rho = exp(K phi), |K| <= 2
 MAX_PNG_PIXELS = 4096 * 4096
+# PNG drawings are thinned and redrawn at this scale: a stroke 32 px wide in the bitmap
+WORK_STROKE_PX = 32
+WORK_RADIUS_PX = WORK_STROKE_PX * FIT_RADIUS / STROKE_WIDTH
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -52,9 +56,10 @@ class Pattern:
         then shifted by `offset` (x, y) m.
         """
         # cv2 only draws odd stroke widths: below 16 px per stroke, draw at k times the
-        # size and average back down (area >= half => ink)
+        # size and average back down (area >= half => ink); a bitmap is sampled the same way,
+        # so a PNG's strokes come out as wide as the built-ins' at any size
         k = int(np.clip(np.ceil(16.0 / (STROKE_WIDTH * size_px / extent)), 1, 8))
-        if k > 1 and self.bitmap is None:
+        if k > 1:
             big = self.ink(size_px * k, extent, offset, rotation).astype(np.float32)
             return cv2.resize(big, (size_px, size_px), interpolation=cv2.INTER_AREA) >= 0.5
         px = size_px / extent                                # pixels per metre
@@ -252,7 +257,13 @@ def parse_superformula(spec):
 
 
 def load_png(path):
-    """A PNG of dark strokes on a light ground -> bitmap Pattern fitted to the circle."""
+    """A PNG of dark strokes on a light ground -> bitmap Pattern fitted to the circle.
+
+    The strokes are redrawn at the built-in patterns' width, whatever width they came with:
+    the ink is thinned to its centre line, fitted so that the farthest centre-line point is
+    at FIT_RADIUS (as the built-ins' polylines are) and widened to STROKE_WIDTH. A 1 px pen
+    drawing and a marker drawing of the same shape give the same pattern.
+    """
     width, height = png_size(path)
     if width * height > MAX_PNG_PIXELS:
         raise ValueError(f'{path!r} is {width} x {height} px; at most {MAX_PNG_PIXELS // 2**20} Mpx, '
@@ -263,16 +274,90 @@ def load_png(path):
     _, ink = cv2.threshold(gray, 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
     if gray.max() - gray.min() < 32 or not ink.any():
         raise ValueError(f'{path!r}: no dark strokes on a light ground')
-    rows, cols = np.nonzero(ink)
-    h, w = ink.shape
-    # centre the ink's bounding box, crop to a square canvas around it
+    work = _to_work_scale(ink)
+    centre_line = skeletonize(work)
+    rows, cols = np.nonzero(centre_line)
     cr, cc = (rows.min() + rows.max()) / 2, (cols.min() + cols.max()) / 2
-    radius = np.max(np.hypot(rows - cr, cols - cc)) + 0.5
+    radius = float(np.max(np.hypot(rows - cr, cols - cc)))
+    if radius < cv2.distanceTransform(work.astype(np.uint8), cv2.DIST_L2, 5).max():
+        raise ValueError(f'{path!r}: the ink is a dot or a filled shape, not strokes '
+                         '(draw its outline)')
+    mpp = FIT_RADIUS / radius
+    stroke_px = STROKE_WIDTH / mpp
+    half = int(math.ceil(radius + stroke_px / 2)) + 2
+    canvas = np.ones((2 * half + 1, 2 * half + 1), np.uint8)
+    canvas[rows - int(cr) + half, cols - int(cc) + half] = 0   # int(): no two rows merge
+    # every pixel whose centre is within half a stroke (less half a pixel) of the line
+    off_line = cv2.distanceTransform(canvas, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return Pattern(os.fspath(path), bitmap=off_line <= stroke_px / 2 - 0.5, closed=False,
+                   metres_per_px=mpp)
+
+
+def _to_work_scale(ink):
+    """The ink's bounding square resampled so the drawing's radius is WORK_RADIUS_PX.
+
+    One working scale for any input size: the thinning costs the same for a 4 k and a 200 px
+    drawing, and the redrawn stroke is about WORK_STROKE_PX wide whatever the input's scale.
+    Shrinking keeps any covered pixel, so a 1 px line survives.
+    """
+    rows, cols = np.nonzero(ink)
+    cr, cc = (rows.min() + rows.max()) / 2, (cols.min() + cols.max()) / 2
+    radius = float(np.max(np.hypot(rows - cr, cols - cc))) + 0.5
+    scale = WORK_RADIUS_PX / radius
     half = int(math.ceil(radius)) + 1
-    canvas = np.zeros((2 * half + 1, 2 * half + 1), bool)
-    canvas[np.round(rows - cr).astype(int) + half, np.round(cols - cc).astype(int) + half] = True
-    return Pattern(os.fspath(path), bitmap=canvas, closed=False,
-                   metres_per_px=(CIRCLE_DIAMETER / 2) / radius)
+    box = np.zeros((2 * half + 1, 2 * half + 1), np.uint8)
+    box[rows - int(cr) + half, cols - int(cc) + half] = 255
+    size = max(3, int(round(box.shape[0] * scale)))
+    if scale < 1:
+        return cv2.resize(box, (size, size), interpolation=cv2.INTER_AREA) > 0
+    return cv2.resize(box, (size, size), interpolation=cv2.INTER_LINEAR) >= 128
+
+
+def skeletonize(mask, keep=0.75):
+    """Bool 1 px centre line of a bool mask: Zhang-Suen thinning, then its spurs pruned.
+
+    opencv-contrib's ximgproc.thinning is not in the pinned opencv-python-headless, nor is
+    scikit-image in requirements.txt, so the thinning is Zhang and Suen's (CACM 27(3), 1984),
+    each sub-iteration one cv2.filter2D (the 8 neighbours as one byte) and a table look-up.
+    A ragged edge grows short branches: a centre-line point is kept only where the ink is at
+    least `keep` times as wide as the widest around it (cv2.distanceTransform).
+    """
+    img = np.pad(mask.astype(np.uint8), 1)
+    while True:
+        removed = 0
+        for table in _ZHANG_SUEN:
+            code = cv2.filter2D(img, cv2.CV_16U, _NEIGHBOUR_BITS, borderType=cv2.BORDER_CONSTANT)
+            delete = (img == 1) & table[code]
+            img[delete] = 0
+            removed += int(np.count_nonzero(delete))
+        if not removed:
+            break
+    half_width = cv2.distanceTransform(np.pad(mask.astype(np.uint8), 1), cv2.DIST_L2, 5)
+    half_width[img == 0] = 0
+    reach = 2 * int(math.ceil(half_width.max())) + 3
+    around = cv2.dilate(half_width, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (reach, reach)))
+    return ((img == 1) & (half_width >= keep * around))[1:-1, 1:-1]
+
+
+# The 8 neighbours P2..P9 (clockwise from north, Zhang and Suen's names) as bits 0..7.
+_NEIGHBOUR_BITS = np.array([[128, 1, 2], [64, 0, 4], [32, 16, 8]], np.float32)
+
+
+def _zhang_suen_tables():
+    """Per sub-iteration: which of the 256 neighbourhoods make a pixel deletable."""
+    tables = np.zeros((2, 256), bool)
+    for code in range(256):
+        p = [(code >> i) & 1 for i in range(8)]                    # P2..P9
+        b = sum(p)
+        a = sum(p[i] == 0 and p[(i + 1) % 8] == 1 for i in range(8))
+        p2, p4, p6, p8 = p[0], p[2], p[4], p[6]
+        if 2 <= b <= 6 and a == 1:
+            tables[0, code] = p2 * p4 * p6 == 0 and p4 * p6 * p8 == 0
+            tables[1, code] = p2 * p4 * p8 == 0 and p2 * p6 * p8 == 0
+    return tables
+
+
+_ZHANG_SUEN = _zhang_suen_tables()
 
 
 def png_size(path):
