@@ -26,6 +26,7 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlu
 from rosbags.typesys import Stores, get_typestore
 
 RELIABLE = QoSProfile(depth=10)
+QUEUE_DEPTH = 1000              # per topic: 50 s of one topic at 20 Hz
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # topic -> (type, the publisher's QoS: README's topic table)
@@ -90,8 +91,11 @@ class BagRecorder:
     def subscribe(self, node):
         """Raw subscriptions on `node` for every topic, with the publishers' QoS."""
         for topic, (msgtype, qos) in self.topics.items():
+            # a deep queue: nothing is lost while the node is busy writing a figure
+            deep = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(qos.depth, QUEUE_DEPTH),
+                              reliability=qos.reliability, durability=qos.durability)
             self._subscriptions.append(node.create_subscription(
-                message_class(msgtype), topic, lambda data, t=topic: self.write(t, data), qos,
+                message_class(msgtype), topic, lambda data, t=topic: self.write(t, data), deep,
                 raw=True))
         return self
 

@@ -6,12 +6,14 @@
 It starts the simulated graph as separate processes (`ros2 launch rlp_sim_pkg
 sim.launch.py`: sim_node, perception_node, policy_node) and, in this process, a ROS node
 that drives and records it. For each episode it sets the sim's pattern, tau and seed
-through sim_node's parameter service, calls /rlp/start and records /prr/image,
-/prr/laser_pixel, /prr/remaining and /joint_states from the episode's stamp on, for the
-policy's 256 frames. Written to --out (default out/):
+through sim_node's parameter service, calls /rlp/start and records /camera/image_raw,
+/prr/image, /prr/laser_pixel, /prr/remaining and /joint_states from the episode's stamp on,
+for the policy's 256 frames. Written to --out (default out/):
 
     epNN_<pattern>.png   the laser path over the initial pattern, and the reduced pattern
+    epNN_<pattern>.gif   the episode: the camera image with the path growing, beside I_reduce
     epNN_<pattern>.csv   per frame: time, joint positions and velocities, laser pixel
+    demo.bag/            the run's topics as a rosbag2 (MCAP): `ros2 bag play out/demo.bag`
     summary.csv, summary.md   remaining ratio and Hausdorff distance per episode
     launch.log           what the graph's processes printed
 
@@ -36,7 +38,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32, Header
 from std_srvs.srv import Trigger
@@ -44,7 +46,9 @@ from std_srvs.srv import Trigger
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
 from rlp_perception_pkg.prr import PRR
 
+from . import animation
 from . import evaluation_figures as figs
+from .bag_record import BagRecorder
 from .evaluate import parse_patterns
 
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -72,6 +76,8 @@ def build_parser():
                    help='sim frames per wall-clock second (default 40; 20 = real time)')
     p.add_argument('--renderer', default='pybullet', choices=('pybullet', 'fast'))
     p.add_argument('--out', default='out', help='output directory (default out/)')
+    p.add_argument('--bag', default=True, action=argparse.BooleanOptionalAction,
+                   help='record the topics into OUT/demo.bag (default: yes)')
     return p
 
 
@@ -84,7 +90,8 @@ class Recorder(Node):
 
     def __init__(self):
         super().__init__('demo')
-        self.images = []            # (stamp ns, H x W x 3) in arrival order
+        self.images = []            # (stamp ns, H x W x 3) in arrival order: /prr/image
+        self.camera = []            # the same from /camera/image_raw
         self.pixels = {}            # stamp ns -> (x, y, area)
         self.joints = []            # (stamp ns, pan, tilt, pan velocity, tilt velocity)
         self.remaining = None       # the latest /prr/remaining
@@ -93,6 +100,8 @@ class Recorder(Node):
         self.frame_ns = None        # one frame period, set by Demo
         self.episode = None         # the latest /rlp/episode
         self.create_subscription(Image, '/prr/image', self.on_image, 50)
+        self.create_subscription(Image, '/camera/image_raw', self.on_camera,
+                                 qos_profile_sensor_data)
         self.create_subscription(PointStamped, '/prr/laser_pixel', self.on_pixel, 50)
         self.create_subscription(Float32, '/prr/remaining', self.on_remaining, 50)
         self.create_subscription(JointState, '/joint_states', self.on_joints, 50)
@@ -104,6 +113,10 @@ class Recorder(Node):
     def on_image(self, msg):
         image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
         self.images.append((stamp_ns(msg.header.stamp), image))
+
+    def on_camera(self, msg):
+        image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+        self.camera.append((stamp_ns(msg.header.stamp), image))
 
     def on_pixel(self, msg):
         self.pixels[stamp_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
@@ -133,6 +146,7 @@ class Recorder(Node):
     def forget_before(self, ns):
         """Drop what came before `ns`: memory stays flat over many episodes."""
         self.images = [(t, im) for t, im in self.images if t >= ns]
+        self.camera = [(t, im) for t, im in self.camera if t >= ns]
         self.pixels = {t: p for t, p in self.pixels.items() if t >= ns}
         self.joints = [j for j in self.joints if j[0] >= ns]
 
@@ -219,6 +233,8 @@ class Demo:
         ep.png = figs.path_figure([ep], base + '.png', title=(
             f'episode {number}, tau {ep.tau:g}, seed {seed}, {self.policy_name}\n'
             f'Hausdorff {ep.hausdorff:.1f} px'), remaining_label='λ')
+        camera = [(t, im) for t, im in node.camera if start <= t <= end]
+        ep.gif = animation.write_gif(base + '.gif', camera, frames, node.pixels)
         ep.csv = base + '.csv'
         with open(ep.csv, 'w', newline='') as f:
             w = csv.writer(f)
@@ -235,32 +251,45 @@ def _slug(pattern):
     return ''.join(c if c.isalnum() else '_' for c in os.path.basename(pattern))[:40]
 
 
-def write_summary(episodes, args, policy_name, wall_s, late=(0, 0)):
+def write_summary(episodes, args, policy_name, wall_s, late=(0, 0), bag=None):
     with open(os.path.join(args.out, 'summary.csv'), 'w', newline='') as f:
         w = csv.writer(f)
         w.writerow(['episode', 'pattern', 'tau', 'seed', 'policy', 'frames', 'remaining',
-                    'hausdorff_px', 'path_points', 'figure', 'trajectory'])
+                    'hausdorff_px', 'path_points', 'figure', 'trajectory', 'animation'])
         for e in episodes:
             w.writerow([e.number, e.pattern, e.tau, e.seed, policy_name, e.frames,
                         f'{e.remaining:.4f}', f'{e.hausdorff:.2f}', len(e.path),
-                        os.path.basename(e.png), os.path.basename(e.csv)])
+                        os.path.basename(e.png), os.path.basename(e.csv),
+                        os.path.basename(e.gif)])
     n = len(episodes)
     lines = [f'# Demo: {n} episode{"s" * (n != 1)}, {policy_name} policy, tau {args.tau:g}', '',
              f'{FRAMES} frames an episode at {args.rate:g} frames/s, '
              f'{args.renderer} renderer; wall time {wall_s:.0f} s; {late[0]} of {late[1]} '
              'joint commands arrived later than one frame.', '',
-             '| episode | pattern | seed | remaining λ | Hausdorff (px) |',
-             '|---|---|---|---|---|']
+             '| episode | pattern | seed | remaining λ | Hausdorff (px) | animation |',
+             '|---|---|---|---|---|---|']
     for e in episodes:
+        gif = os.path.basename(e.gif)
         lines.append(f'| {e.number} | {figs.paper_label(e.pattern)} | {e.seed} | '
-                     f'{e.remaining:.3f} | {e.hausdorff:.1f} |')
+                     f'{e.remaining:.3f} | {e.hausdorff:.1f} | [{gif}]({gif}) |')
     if episodes:
         finite = [e.hausdorff for e in episodes if math.isfinite(e.hausdorff)]
         lines.append(f'| mean | | | {np.mean([e.remaining for e in episodes]):.3f} | '
-                     f'{np.mean(finite) if finite else math.inf:.1f} |')
+                     f'{np.mean(finite) if finite else math.inf:.1f} | |')
+    if bag is not None:
+        lines += ['', f'The run\'s topics, as a rosbag2 in MCAP (`ros2 bag info {bag.path}`, '
+                  f'`ros2 bag play {bag.path}`, or Foxglove): {sum(bag.counts.values())} '
+                  f'messages, {_size_mb(bag.path):.1f} MB.', '',
+                  '| topic | type | messages |', '|---|---|---|']
+        lines += [f'| `{topic}` | {msgtype} | {bag.counts[topic]} |'
+                  for topic, (msgtype, _) in bag.topics.items()]
     with open(os.path.join(args.out, 'summary.md'), 'w') as f:
         f.write('\n'.join(lines) + '\n')
     return '\n'.join(lines)
+
+
+def _size_mb(path):
+    return sum(f.stat().st_size for f in os.scandir(path) if f.is_file()) / 1e6
 
 
 def launch_graph(args, log):
@@ -316,7 +345,7 @@ def main(argv=None):
     with open(os.path.join(args.out, 'launch.log'), 'w') as log:
         launch = launch_graph(args, log)
         rclpy.init(args=[])                 # not sys.argv: those are the demo's
-        node = None
+        node = bag = None
         try:
             node = Recorder()
             executor = SingleThreadedExecutor()
@@ -326,6 +355,8 @@ def main(argv=None):
             demo.policy_name = _policy_from_log(args.out) or demo.policy_name
             print(f'demo: graph up after {time.monotonic() - t0:.0f} s '
                   f'({demo.policy_name} policy)', flush=True)
+            if args.bag:
+                bag = BagRecorder(os.path.join(args.out, 'demo.bag')).subscribe(node)
             for number, pattern, seed in jobs:
                 t = time.monotonic()
                 e = demo.run_episode(number, pattern, seed)
@@ -342,6 +373,8 @@ def main(argv=None):
             print(f'demo: error: {e}', file=sys.stderr, flush=True)
             code = 1
         finally:
+            if bag is not None:
+                bag.close(node)             # metadata.yaml: a readable bag even on Ctrl-C
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
@@ -349,9 +382,10 @@ def main(argv=None):
     wall = time.monotonic() - t0
     if episodes:
         late = (demo.node.late_commands, demo.node.commands)
-        print(write_summary(episodes, args, demo.policy_name, wall, late))
-        print(f'demo: wrote {len(episodes)} figures and trajectories, summary.md and '
-              f'summary.csv to {args.out}/ in {wall:.0f} s', flush=True)
+        print(write_summary(episodes, args, demo.policy_name, wall, late, bag))
+        print(f'demo: wrote {len(episodes)} figures, animations and trajectories, '
+              f'{"demo.bag/, " if bag else ""}summary.md and summary.csv to {args.out}/ '
+              f'in {wall:.0f} s', flush=True)
     return code
 
 
