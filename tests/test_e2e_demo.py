@@ -1,8 +1,13 @@
 """End to end, the demo as `make demo` runs it (one short episode): it brings the simulated
-graph up as processes, writes its figures, trajectories and summary, stops every process it
-started and exits 0. The ros2_process fixture stops anything left whatever happens.
+graph up as processes, writes its figures, animations, trajectories, bag and summary, stops
+every process it started and exits 0. The ros2_process fixture stops anything left whatever
+happens.
 """
 import csv
+
+import imageio.v3 as iio
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_typestore
 
 from test_cli_support import wait_gone
 
@@ -27,4 +32,29 @@ def test_demo_writes_its_outputs_and_leaves_no_process(ros2_process, tmp_path):
         trajectory = list(csv.DictReader(f))
     assert 250 <= len(trajectory) <= 260 and 'pan_rad' in trajectory[0]
     assert (out / rows[0]['figure']).stat().st_size > 1000
-    assert '| (a) circle |' in (out / 'summary.md').read_text()
+    summary = (out / 'summary.md').read_text()
+    assert '| (a) circle |' in summary and '[ep01_circle.gif](ep01_circle.gif)' in summary
+
+    gif = iio.imread(out / rows[0]['animation'], index=None)     # camera | I_reduce, 3x
+    assert gif.ndim == 4 and gif.shape[1] == 288 and gif.shape[2] > 2 * 288
+
+    # the bag: every recorded topic with its type, the episode's frames, decodable
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(out / 'demo.bag') as bag:
+        types = {c.topic: c.msgtype for c in bag.connections}
+        counts = {c.topic: c.msgcount for c in bag.connections}
+        image = joints = None
+        for c, _, raw in bag.messages():
+            if c.topic == '/prr/image' and image is None:
+                image = store.deserialize_cdr(raw, c.msgtype)
+            if c.topic == '/joint_states' and joints is None:
+                joints = store.deserialize_cdr(raw, c.msgtype)
+    assert types['/camera/image_raw'] == types['/prr/image'] == 'sensor_msgs/msg/Image'
+    assert types['/rlp/joint_command'] == 'sensor_msgs/msg/JointState'
+    assert types['/rlp/episode'] == 'std_msgs/msg/Header'
+    for topic in ('/camera/image_raw', '/prr/image', '/prr/remaining', '/joint_states',
+                  '/rlp/joint_command', '/rlp/laser'):
+        assert counts[topic] >= 250, (topic, counts)          # the episode's 256 frames
+    assert counts['/rlp/episode'] >= 1
+    assert (image.width, image.height, image.encoding) == (96, 96, 'rgb8')
+    assert list(joints.name) == ['pan_joint', 'tilt_joint']

@@ -208,9 +208,12 @@ class Demo:
         start = stamp_ns(node.episode.stamp)
         node.forget_before(start)
         wanted = FRAMES + AFTER_FRAMES
-        self.spin_until(lambda: len(node.images) >= wanted, 3.0 * wanted / a.rate + 20.0,
+        # by stamp, not arrival: an old scene's frame that arrives after forget_before()
+        # would otherwise be taken for the episode's first
+        episode_frames = lambda: [f for f in node.images if f[0] >= start]  # noqa: E731
+        self.spin_until(lambda: len(episode_frames()) >= wanted, 3.0 * wanted / a.rate + 20.0,
                         f'{wanted} /prr/image frames')
-        frames = node.images[:FRAMES]
+        frames = episode_frames()[:FRAMES]
         end = frames[-1][0]
         return self.measure(number, pattern, seed, start, frames, end)
 
