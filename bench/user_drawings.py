@@ -1,7 +1,10 @@
 """User drawings (a star outline, an open wave) at 2, 3 and 20 px on a 512 px canvas: the servo
 baseline's remaining ratio at tau 0 and 1, one episode each (`python bench/user_drawings.py`)."""
-import sys, time
-import cv2, numpy as np
+import time
+
+import cv2
+import numpy as np
+
 from rlp_policy_pkg.evaluate import run_episodes, episode_seed
 from rlp_policy_pkg.policies import load_policy
 
