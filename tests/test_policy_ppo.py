@@ -172,3 +172,16 @@ def test_an_iteration_updates_the_networks_and_reports_every_metric():
                 'fps', 'env_time', 'inference_time', 'update_time'):
         assert math.isfinite(m[key]), key
     assert m['frames'] == 96 and m['iteration'] == 1
+
+
+def test_a_frozen_actor_lets_only_the_critic_learn():
+    """actor_frozen_frames: the critic warms up beside an --init actor that stays as it was."""
+    cfg = tiny(actor_frozen_frames=96)
+    trainer = Trainer(cfg, env=ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=0))
+    actor = [p.detach().clone() for p in trainer.agent.actor_parameters()]
+    critic = [p.detach().clone() for p in trainer.agent.critic_parameters()]
+    trainer.train_iteration()                                # frames 0 -> 96: frozen
+    assert all(torch.equal(a, b) for a, b in zip(actor, trainer.agent.actor_parameters()))
+    assert all(not torch.equal(a, b) for a, b in zip(critic, trainer.agent.critic_parameters()))
+    trainer.train_iteration()                                # from frame 96 the actor learns
+    assert all(not torch.equal(a, b) for a, b in zip(actor, trainer.agent.actor_parameters()))

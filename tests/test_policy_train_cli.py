@@ -218,3 +218,17 @@ def test_bad_arguments_are_one_line_errors_and_write_nothing(tmp_path, capsys, a
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('train: error:') and words in err[0]
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_init_log_std_replaces_the_checkpoints_sigma(tmp_path):
+    from rlp_policy_pkg.config import Config
+    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.networks import Agent
+    cfg = Config(hidden=8)
+    init = tmp_path / 'init.pt'
+    checkpoint.save(init, policy_payload(Agent(cfg), cfg, {}))
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out), '--frames', '96', '--init', str(init),
+                       '--init-log-std', '-1.5', '--actor-frozen-frames', '96']) == 0
+    ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
+    torch.testing.assert_close(ckpt['model']['log_std'], torch.full((4,), -1.5))   # frozen: kept

@@ -38,6 +38,8 @@ class Config:
     c1: float = 1.0                # weight of the squared Bellman error L^QF
     c2: float = 0.01               # weight of the entropy bonus S
     actor_lr: float = 5e-5         # CNN, actor core, mean head and log sigma
+    actor_frozen_frames: int = 0   # ours: the actor is not updated for this many frames, so a fresh
+                                   # critic learns the values of an --init actor before it steers it
     critic_lr: float = 1e-3        # critic core and Q head
     adam_eps: float = 1e-5         # ours
     max_grad_norm: float = 0.5     # ours: per optimizer; 0 disables

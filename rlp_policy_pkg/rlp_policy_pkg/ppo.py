@@ -67,8 +67,9 @@ def cat_sequences(parts):
     return out
 
 
-def update(agent, opt_actor, opt_critic, seqs, cfg):
-    """cfg.epochs passes over minibatches of whole sequences -> metrics dict."""
+def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
+    """cfg.epochs passes over minibatches of whole sequences -> metrics dict. With
+    train_actor=False only the critic learns (the actor's loss terms are left out)."""
     n_seq = seqs['obs'].shape[1]
     per_mb = cfg.minibatch_frames // cfg.seq_len
     if cfg.value_norm:
@@ -92,7 +93,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg):
             # In the critic's normalized units (std 1 when value_norm is off).
             q_loss = (((q - mb['targets']) / agent.value_std) ** 2).mean()
             entropy = entropy.mean()
-            loss = policy_loss + cfg.c1 * q_loss - cfg.c2 * entropy
+            loss = cfg.c1 * q_loss
+            if train_actor:
+                loss = loss + policy_loss - cfg.c2 * entropy
 
             opt_actor.zero_grad(set_to_none=True)
             opt_critic.zero_grad(set_to_none=True)
@@ -100,7 +103,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg):
             if cfg.max_grad_norm > 0:
                 torch.nn.utils.clip_grad_norm_(agent.actor_parameters(), cfg.max_grad_norm)
                 torch.nn.utils.clip_grad_norm_(agent.critic_parameters(), cfg.max_grad_norm)
-            opt_actor.step()
+            if train_actor:
+                opt_actor.step()
             opt_critic.step()
 
             with torch.no_grad():

@@ -129,7 +129,8 @@ class Trainer:
         if comm.is_root:
             with self._threads(self.update_threads):
                 metrics = ppo.update(self.agent, self.opt_actor, self.opt_critic,
-                                     ppo.cat_sequences(gathered), cfg)
+                                     ppo.cat_sequences(gathered), cfg,
+                                     train_actor=self.frames >= cfg.actor_frozen_frames)
         t_updated = time.perf_counter()
         comm.soft_update(self.agent, cfg.beta)
         t_end = time.perf_counter()
@@ -191,13 +192,17 @@ class Trainer:
         if payload is not None:
             ckpt_io.save(path, payload)
 
-    def init_actor(self, ckpt, path='checkpoint'):
+    def init_actor(self, ckpt, path='checkpoint', log_std=None):
         """The actor's weights from a checkpoint (every worker reads the same file); the
-        critic and the optimizers keep their fresh start."""
+        critic and the optimizers keep their fresh start. `log_std` replaces the checkpoint's
+        log sigma (an imitation actor never trained it: sigma 1 would bury its actions in noise)."""
         ckpt_io.check_state_dict(path, ckpt['model'], self.agent.state_dict(),
                                  only=ckpt_io.ACTOR_PREFIXES)
         actor = {k: v for k, v in ckpt['model'].items() if k.startswith(ckpt_io.ACTOR_PREFIXES)}
         self.agent.load_state_dict(actor, strict=False)
+        if log_std is not None:
+            with torch.no_grad():
+                self.agent.log_std.fill_(float(log_std))
 
     def load(self, ckpt, path='checkpoint'):
         """Restores a payload from checkpoint.load(); every worker reads the same file."""
@@ -283,7 +288,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr'}
+             'critic': 'critic', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
+             'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
 # What shapes the actor: --init takes these from its checkpoint.
@@ -314,6 +320,10 @@ def build_parser():
     p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
     p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
     p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
+    p.add_argument('--init-log-std', type=float,
+                   help="log sigma of the actions at the start (default 0; with --init it replaces the checkpoint's)")
+    p.add_argument('--actor-frozen-frames', type=int,
+                   help='frames during which only the critic learns (default 0; for --init)')
     p.add_argument('--critic-lr', type=float, help='default 1e-3 (paper)')
     p.add_argument('--precision', choices=('auto', 'bf16', 'fp32'),
                    help='bf16: encoder and input projections in bfloat16 (default auto: where fast)')
@@ -456,7 +466,7 @@ def main(argv=None):
             trainer.load(ckpt, resume_path)
             ckpt = None
         if init is not None:
-            trainer.init_actor(init, args.init)
+            trainer.init_actor(init, args.init, log_std=overrides.get('init_log_std'))
         if comm.is_root:
             os.makedirs(out, exist_ok=True)
             with open(os.path.join(out, 'config.json'), 'w') as f:
