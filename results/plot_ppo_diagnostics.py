@@ -1,0 +1,43 @@
+"""The PPO runs' critic and policy diagnostics per iteration, beside each other (issue 14).
+
+    python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
+        --out results/training/figures_ppo/diagnostics.png
+"""
+import argparse
+import csv
+import os
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+
+PANELS = (('explained_variance', 'explained variance of Q'), ('approx_kl', 'approx. KL per update'),
+          ('action_std', 'action sigma'), ('episode_length', 'episode length (frames)'))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('logs', nargs='+')
+    p.add_argument('--out', required=True)
+    args = p.parse_args()
+    fig, axes = plt.subplots(len(PANELS), 1, figsize=(7, 9), sharex=True)
+    for path in args.logs:
+        with open(path, newline='') as f:
+            rows = list(csv.DictReader(f))
+        frames = [int(r['frames']) for r in rows]
+        label = os.path.basename(os.path.dirname(path))
+        for ax, (key, _) in zip(axes, PANELS):
+            ax.plot(frames, [float(r[key]) for r in rows], label=label, linewidth=1)
+    for ax, (_, title) in zip(axes, PANELS):
+        ax.set_ylabel(title, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel('training frames')
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    fig.savefig(args.out, dpi=110)
+    print(f'wrote {args.out}')
+
+
+if __name__ == '__main__':
+    main()
