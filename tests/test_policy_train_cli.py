@@ -232,3 +232,12 @@ def test_init_log_std_replaces_the_checkpoints_sigma(tmp_path):
                        '--init-log-std', '-1.5', '--actor-frozen-frames', '96']) == 0
     ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
     torch.testing.assert_close(ckpt['model']['log_std'], torch.full((4,), -1.5))   # frozen: kept
+
+
+def test_hyperparameter_flags_reach_the_config(tmp_path):
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out), '--frames', '96', '--c2', '0', '--actor-lr', '3e-4',
+                       '--init-log-std', '-1', '--value-norm', '--critic', 'v']) == 0
+    ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
+    cfg = ckpt['config']
+    assert (cfg.c2, cfg.actor_lr, cfg.init_log_std, cfg.value_norm, cfg.critic) == (0.0, 3e-4, -1.0, True, 'v')
