@@ -5,17 +5,19 @@ Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame
 to the joint limits) and /rlp/laser (Bool) under the board's safety rule (docs/safety.md):
 the simulated laser is on only while valid commands keep coming within the watchdog period
 (WATCHDOG_FRAMES frames of simulated time, 200 ms); a bad or stale command switches it off
-until a new /rlp/laser true follows fresh commands. /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with
-the current parameters and the `seed` parameter if it was set since the last start, else
-the previous episode's seed + 1. After the reset it publishes /rlp/episode
+until a new /rlp/laser true follows fresh commands.
+
+/rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with the current
+parameters and the `seed` parameter if it was set since the last start (the first start uses
+it too), else the previous episode's seed + 1. After the reset it publishes /rlp/episode
 (std_msgs/Header: stamp = now, frame_id = the episode number 1, 2, ...; reliable,
 transient local, depth 1), which starts the episode in perception_node and policy_node:
 every camera frame stamped at or after it shows the new scene, the first one a frame period
 after it.
 
-Parameters: pattern (name, superformula:... or PNG path), tau [0, 1], seed (>= 0),
-rate (frames per wall-clock second; each frame is 1/20 s of simulated time, so 20 is real
-time), image_width, image_height, renderer (pybullet | fast). pattern, tau, size and
+Parameters: pattern (name, superformula:... or PNG path; parsed once when set), tau [0, 1],
+seed (>= 0), rate (frames per wall-clock second in [0.1, 1000]; each frame is 1/20 s of
+simulated time, so 20 is real time), image_width, image_height, renderer (pybullet | fast). pattern, tau, size and
 renderer apply from the next /rlp/start; rate applies at once.
 """
 import array
