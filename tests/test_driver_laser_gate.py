@@ -83,15 +83,15 @@ def test_a_rejected_command_switches_it_off_at_once():
 def test_a_lost_off_frame_is_resent_until_the_board_agrees():
     gate = LaserGate()
     lit_episode(gate, 0.5)
-    gate.telemetry(True, 0.5)
+    gate.telemetry(True)
     gate.request(False, 0.5)
     assert gate.step(0.5) is False          # this frame is lost on the line
     gate.command(0.52)
-    gate.telemetry(True, 0.52)
+    gate.telemetry(True)
     assert gate.step(0.52) is None          # too soon to tell: the frame may be in flight
-    gate.telemetry(True, 0.54)
+    gate.telemetry(True)
     assert gate.step(0.54) is False and gate.resends == 1
-    gate.telemetry(False, 0.56)
+    gate.telemetry(False)
     for t in (0.58, 0.7, 0.9):
         gate.command(t)
         assert gate.step(t) is None
@@ -105,12 +105,12 @@ def test_a_board_stuck_on_is_a_fault_and_joint_targets_are_withheld():
     gate.step(0.5)
     t = 0.5
     while t < 1.2:                          # the board ignores every LASER off
-        gate.telemetry(True, t)
+        gate.telemetry(True)
         gate.step(t)
         t += 0.02
     assert gate.holding and gate.mismatch_faults == 1 and 'withheld' in gate.fault
     assert gate.resends >= 10
-    gate.telemetry(False, 1.2)              # its own watchdog switched it off
+    gate.telemetry(False)              # its own watchdog switched it off
     gate.step(1.2)
     assert not gate.holding and gate.mismatch_faults == 1
 
@@ -120,7 +120,7 @@ def test_a_board_that_keeps_refusing_the_beam_drops_the_request():
     t = 0.0
     while t < 0.7:
         gate.command(t)
-        gate.telemetry(False, t)
+        gate.telemetry(False)
         if t == 0.0:
             gate.request(True, t)
         gate.step(t)

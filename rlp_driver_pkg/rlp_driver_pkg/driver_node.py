@@ -248,7 +248,7 @@ class DriverNode(Node):
                                  f'{message.positions} {message.velocities}')
                 return
             self.telemetry = message
-            self.gate.telemetry(message.laser, now)
+            self.gate.telemetry(message.laser)
             self._publish_joint_states(message)
         elif isinstance(message, P.ErrorReport):
             self.counts['board_errors'] += 1

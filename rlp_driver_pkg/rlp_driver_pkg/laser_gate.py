@@ -56,7 +56,7 @@ class LaserGate:
         self.requested = bool(on)
         self.requested_at = now
 
-    def telemetry(self, laser_on, now):
+    def telemetry(self, laser_on):
         """The board's laser bit from a telemetry frame."""
         self.board = bool(laser_on)
 

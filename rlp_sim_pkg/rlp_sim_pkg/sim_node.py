@@ -51,13 +51,21 @@ EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 MIN_RATE, MAX_RATE = 0.1, 1000.0       # frames per wall-clock second
 
 
+def load_pattern(value):
+    """The Pattern of a `pattern` parameter; ValueError (with the reason) for any bad value."""
+    try:
+        return P.resolve(value)
+    except (ValueError, TypeError, OverflowError, MemoryError) as e:
+        raise ValueError(str(e) or type(e).__name__) from None
+
+
 def check_parameter(name, value):
     """None if `value` is acceptable for parameter `name`, else the reason."""
     if name == 'pattern':
         try:
-            P.resolve(value)
-        except (ValueError, TypeError, OverflowError, MemoryError) as e:
-            return str(e) or type(e).__name__
+            load_pattern(value)
+        except ValueError as e:
+            return str(e)
     elif name == 'tau':
         if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
             return f'tau must be a number in [0, 1], got {value!r}'
@@ -84,12 +92,12 @@ class SimNode(Node):
                         image_height=96, renderer='pybullet')
         for name, value in defaults.items():
             self.declare_parameter(name, value)
-        for name in defaults:
+        for name in defaults.keys() - {'pattern'}:
             reason = check_parameter(name, self.get_parameter(name).value)
             if reason:
                 raise ValueError(reason)
         # Parsed (a PNG read) once, when set: /rlp/start never reads a file again.
-        self._pattern = P.resolve(self.get_parameter('pattern').value)
+        self._pattern = load_pattern(self.get_parameter('pattern').value)
         self._seed_given = True
         self._episode_seed = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -159,9 +167,9 @@ class SimNode(Node):
         for p in params:
             if p.name == 'pattern':
                 try:
-                    pattern = P.resolve(p.value)
-                except (ValueError, TypeError, OverflowError, MemoryError) as e:
-                    return SetParametersResult(successful=False, reason=str(e) or type(e).__name__)
+                    pattern = load_pattern(p.value)
+                except ValueError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
                 continue
             reason = check_parameter(p.name, p.value)
             if reason:
