@@ -37,8 +37,34 @@ def test_shapes_of_every_variant(network):
     mask = torch.ones(T, B, 4)
     logp, entropy, q2 = agent.evaluate(obs, priv, action, starts, mask, state)
     assert logp.shape == entropy.shape == q2.shape == (T, B)
-    a, lp, q1, _ = agent.step(obs[0], priv[0], starts[0], state, mask[0])
+    a, lp, q1, _, _ = agent.step(obs[0], priv[0], starts[0], state, mask[0])
     assert a.shape == (B, 4) and lp.shape == (B,) and q1.shape == (B,)
+
+
+@pytest.mark.parametrize('critic', ['q', 'v'])
+def test_the_baseline_is_q_at_the_mean_action(critic):
+    """step's V: Q(s, mu) from the same recurrent state for a Q critic, V itself for a V critic;
+    the critic's state moves on with the action taken."""
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16, critic=critic))
+    obs, priv, _ = batch(t=1)
+    state, mask, starts = agent.initial_state(B), torch.ones(B, 4), torch.zeros(B, dtype=torch.bool)
+    torch.manual_seed(1)
+    a, _, q, v, new_state = agent.step(obs[0], priv[0], starts, state, mask)
+    _, _, q_mu, v_mu, _ = agent.step(obs[0], priv[0], starts, state, mask, deterministic=True)
+    with torch.no_grad():
+        features, mu, _ = agent.actor(obs, starts[None], state[0])
+        q_taken, c_state = agent.critic(features, priv, a[None], starts[None], state[1])
+        q_mean, _ = agent.critic(features, priv, mu, starts[None], state[1])
+    torch.testing.assert_close(q, q_taken[0])
+    torch.testing.assert_close(new_state[1][0], c_state[0])
+    torch.testing.assert_close(v, v_mu)
+    if critic == 'q':
+        torch.testing.assert_close(v, q_mean[0])
+        torch.testing.assert_close(q_mu, v_mu)
+        assert not torch.allclose(q, v)
+    else:
+        torch.testing.assert_close(v, q)
 
 
 def test_critic_input_is_4637_wide_and_reads_the_action():
@@ -128,7 +154,7 @@ def test_keypoint_encoder_shapes_critic_width_and_step():
     state = agent.initial_state(B)
     features, mu, _ = agent.actor(obs, starts, state[0])
     assert features.shape == (T, B, 24) and mu.shape == (T, B, 4)
-    a, lp, q, _ = agent.step(obs[0], priv[0], starts[0], state, torch.ones(B, 4))
+    a, lp, q, _, _ = agent.step(obs[0], priv[0], starts[0], state, torch.ones(B, 4))
     assert a.shape == (B, 4) and torch.isfinite(lp).all() and torch.isfinite(q).all()
 
 

@@ -53,10 +53,28 @@ def test_gae_on_a_hand_example():
     # delta = r + 0.5 boot_q - q = 1.0, 1.0, 2.5; A2 = 2.5, A1 = 1.0 (cut), A0 = 1.0 + 0.25 * 1.0
     torch.testing.assert_close(adv, torch.tensor([[1.25], [1.0], [2.5]]))
     cfg = Config(gamma=0.5)
-    buf = {'rewards': rewards, 'boot_q': boot_q, 'q': q}
+    v = torch.tensor([[0.25], [0.5], [1.0]])
+    buf = {'rewards': rewards, 'boot_q': boot_q, 'q': q, 'v': v, 'boot_v': boot_q}
     torch.testing.assert_close(ppo.q_targets(cfg, buf, adv), torch.tensor([[1.5], [2.0], [4.0]]))
     cfg.q_target = 'lambda'
+    torch.testing.assert_close(ppo.q_targets(cfg, buf, adv), adv + v)
+    cfg.baseline = 'taken_action'
     torch.testing.assert_close(ppo.q_targets(cfg, buf, adv), adv + q)
+
+
+def test_a_perfect_q_critic_leaves_the_taken_action_baseline_no_signal():
+    """One-step episodes (a bandit), Q exact: GAE over Q of the taken actions is 0 for every
+    action, good or bad; the mean-action baseline ranks the actions by their reward."""
+    rewards = torch.tensor([[1.0, 0.2, 0.6, 0.0]])      # four envs' actions, one step each
+    q = rewards.clone()                                 # a perfect Q(s, a)
+    v = torch.full_like(rewards, 0.5)                   # Q(s, mu(s)) at the mean action
+    buf = {'rewards': rewards, 'q': q, 'v': v, 'boot_q': torch.zeros_like(q),
+           'boot_v': torch.zeros_like(q), 'dones': torch.ones_like(q, dtype=torch.bool)}
+    taken = ppo.gae(rewards, *ppo.baseline(Config(baseline='taken_action'), buf)[:2],
+                    buf['dones'], 0.99, 0.95)
+    mean = ppo.gae(rewards, *ppo.baseline(Config(), buf)[:2], buf['dones'], 0.99, 0.95)
+    assert (taken == 0).all()
+    torch.testing.assert_close(mean, rewards - 0.5)
 
 
 def test_clipped_surrogate_on_a_hand_example():
@@ -124,9 +142,10 @@ def test_update_recomputes_the_rollouts_log_probs_and_q_values(network):
                                           seqs['masks'][:, idx], ((ah, ac), (ch, cc)))
         torch.testing.assert_close(logp_mb, seqs['logp'][:, idx], rtol=0, atol=1e-5)
         torch.testing.assert_close(q_mb, seqs['q'][:, idx], rtol=0, atol=1e-5)
-    # boot_q is the next step's recorded Q within an episode
+    # boot_q / boot_v are the next step's recorded Q / V within an episode
     cont = ~buf['dones'][:-1]
     torch.testing.assert_close(buf['boot_q'][:-1][cont], buf['q'][1:][cont])
+    torch.testing.assert_close(buf['boot_v'][:-1][cont], buf['v'][1:][cont])
 
 
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():
@@ -156,7 +175,7 @@ def test_a_time_limit_bootstraps_from_the_final_observation():
     _, buf = collect(tiny(curriculum='eie', rollout_frames=96), env)
     truncated = buf['dones']
     assert truncated.any()
-    assert (buf['boot_q'][truncated] != 0).all()
+    assert (buf['boot_q'][truncated] != 0).all() and (buf['boot_v'][truncated] != 0).all()
     _, buf = collect(tiny(curriculum='eie', rollout_frames=96, bootstrap_truncated=False),
                      ToyVectorEnv(3, max_steps=6, end_prob=0.0, seed=0))
     assert (buf['boot_q'][buf['dones']] == 0).all()

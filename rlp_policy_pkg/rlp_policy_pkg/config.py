@@ -44,6 +44,9 @@ class Config:
     adam_eps: float = 1e-5         # ours
     max_grad_norm: float = 0.5     # ours: per optimizer; 0 disables
     norm_adv: bool = True          # ours: advantages normalized per minibatch
+    baseline: str = 'mean_action'  # ours: the advantage's baseline V(s) = Q(s, mu(s)) ('q' critic);
+                                   # 'taken_action': GAE over Q of the taken actions, zero in
+                                   # expectation (ppo.py); measured in results/README
     q_target: str = 'td0'          # 'td0': r + gamma Q(s', a') of eq. 9; 'lambda': GAE return A + Q
     value_norm: bool = False       # ours, optional: the critic learns Q in units of running target
                                    # statistics (networks.Agent.update_value_stats, PopArt), so its
@@ -83,6 +86,8 @@ class Config:
             raise ValueError(f"critic must be 'q' or 'v', got {self.critic!r}")
         if self.precision not in ('fp32', 'bf16', 'auto'):
             raise ValueError(f"precision must be 'fp32', 'bf16' or 'auto', got {self.precision!r}")
+        if self.baseline not in ('mean_action', 'taken_action'):
+            raise ValueError(f"baseline must be 'mean_action' or 'taken_action', got {self.baseline!r}")
         if self.q_target not in ('td0', 'lambda'):
             raise ValueError(f"q_target must be 'td0' or 'lambda', got {self.q_target!r}")
         per_env, rest = divmod(self.rollout_frames, workers * self.envs_per_worker)
@@ -117,7 +122,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
                'ckpt_every': (1, 1 << 20)}
 
 # What runs saved before a field existed trained with.
-LEGACY = {'precision': 'fp32', 'value_norm': False}
+LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action'}
 
 
 RECIPES = {

@@ -300,14 +300,21 @@ class Agent(nn.Module):
 
     @torch.no_grad()
     def step(self, obs, priv, starts, state, mask, deterministic=False):
-        """One rollout step for B envs: (B, ...) inputs -> action, log-prob, Q, new state."""
+        """One rollout step for B envs: (B, ...) inputs -> action, log-prob, Q, V, new state.
+
+        V is the advantage's baseline: V(o, s) itself for a 'v' critic; for a 'q' critic,
+        Q at the actor's mean action from the same recurrent state, V(s) ~ Q(s, mu(s)).
+        """
         a_state, c_state = state
         features, mu, a_state = self.actor(obs[None], starts[None], a_state)
         mu = mu[0]
         action = mu if deterministic else mu + torch.exp(self.log_std) * torch.randn_like(mu)
         logp = masked_log_prob(mu, self.log_std, action, mask)
-        q, c_state = self.critic(features, priv[None], action[None], starts[None], c_state)
-        return action, logp, q[0], (a_state, c_state)
+        q, c_next = self.critic(features, priv[None], action[None], starts[None], c_state)
+        v = q
+        if self.critic_kind == 'q':
+            v, _ = self.critic(features, priv[None], mu[None], starts[None], c_state)
+        return action, logp, q[0], v[0], (a_state, c_next)
 
     def evaluate(self, obs, priv, action, starts, mask, state):
         """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B)."""

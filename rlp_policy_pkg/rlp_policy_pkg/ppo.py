@@ -5,8 +5,11 @@
     L^QF    = (r_t + gamma Q_old(s_t+1, a_t+1) - Q(s_t, a_t))^2                          (9)
     maximize  L^CLIP - c1 L^QF + c2 S                                                  (10)
 
-A_t is GAE over delta_t = r_t + gamma Q(s_t+1, a_t+1) - Q(s_t, a_t), the Q values recorded in
-the rollout. Log-probabilities use only the components a step acts with (rollout masks): tau
+A_t is GAE over delta_t = r_t + gamma V(s_t+1) - V(s_t) with the baseline V(s) = Q(s, mu(s)),
+Q at the actor's mean action (ours, Config.baseline = 'mean_action'; for a V critic, V itself).
+The paper's text reads as GAE over Q(s_t, a_t) of the taken actions ('taken_action'), but Q of
+the action taken already holds that action's effect: E[A_t | s_t, a_t] = 0 for a true Q, so the
+policy gradient has only the critic's errors to follow (results/README, issue 14). Log-probabilities use only the components a step acts with (rollout masks): tau
 alone on SDC tau steps, the position deltas elsewhere.
 """
 import torch
@@ -31,11 +34,19 @@ def gae(rewards, q, boot_q, dones, gamma, lam):
     return adv
 
 
+def baseline(cfg, buf):
+    """(values, next-step values) GAE subtracts: V at the mean action, or Q of the taken one."""
+    if cfg.baseline == 'taken_action':
+        return buf['q'], buf['boot_q']
+    return buf['v'], buf['boot_v']
+
+
 def q_targets(cfg, buf, adv):
-    """Regression targets of the critic: eq. 9's one-step target or the GAE (lambda) return."""
+    """Regression targets of the critic: eq. 9's one-step target or the GAE (lambda) return
+    (A_t + V(s_t) is a lambda-return that starts with a_t's reward: a target for Q(s_t, a_t))."""
     if cfg.q_target == 'td0':
         return buf['rewards'] + cfg.gamma * buf['boot_q']
-    return adv + buf['q']
+    return adv + baseline(cfg, buf)[0]
 
 
 def clipped_surrogate(ratio, adv, clip_eps):
@@ -51,7 +62,8 @@ def explained_variance(pred, target):
 def prepare(cfg, buf):
     """Adds advantages and Q targets to a (T, E) rollout and cuts it into sequences."""
     buf = dict(buf)
-    buf['adv'] = gae(buf['rewards'], buf['q'], buf['boot_q'], buf['dones'], cfg.gamma, cfg.gae_lambda)
+    values, boot_values = baseline(cfg, buf)
+    buf['adv'] = gae(buf['rewards'], values, boot_values, buf['dones'], cfg.gamma, cfg.gae_lambda)
     buf['targets'] = q_targets(cfg, buf, buf['adv'])
     return to_sequences(buf, cfg.seq_len)
 

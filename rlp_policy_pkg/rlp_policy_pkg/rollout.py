@@ -9,7 +9,8 @@ A rollout is time-major: every tensor is (T, E, ...) for T steps of E envs. It r
 update needs to recompute the same numbers (obs, privileged state, actions, episode starts,
 log-prob masks and the recurrent state at the start of every seq_len chunk) and what GAE needs
 (rewards, Q, and `boot_q`: the Q of the step after each one, 0 after a terminal step and
-Q(final obs) after a time-limit end).
+Q(final obs) after a time-limit end; `v` and `boot_v` the same for the advantage's baseline V,
+see Agent.step).
 """
 import time
 
@@ -83,6 +84,8 @@ class RolloutCollector:
             'rewards': torch.zeros((steps, n), device=dev),
             'dones': torch.zeros((steps, n), dtype=torch.bool, device=dev),
             'boot_q': torch.zeros((steps, n), device=dev),
+            'v': torch.zeros((steps, n), device=dev),
+            'boot_v': torch.zeros((steps, n), device=dev),
         }
         chunk_state = [[] for _ in range(4)]    # actor h, c, critic h, c at each chunk start
         stats = {'r': [], 'l': [], 'remaining_prr': [], 'remaining_gt': [], 'tau': [],
@@ -94,14 +97,13 @@ class RolloutCollector:
                 for k, s in enumerate((*self.rstate[0], *self.rstate[1])):
                     chunk_state[k].append(s.clone())
             t0 = time.perf_counter()
-            action, logp, q, self.rstate = agent.step(self.obs, self.priv, self.starts,
-                                                      self.rstate, self.mask)
+            action, logp, q, v, self.rstate = agent.step(self.obs, self.priv, self.starts,
+                                                         self.rstate, self.mask)
             if t > 0:
-                prev_done = buf['dones'][t - 1]
-                buf['boot_q'][t - 1] = torch.where(prev_done, buf['boot_q'][t - 1], q)
+                self._bootstrap(buf, t - 1, q, v)
             for name, value in (('obs', self.obs), ('priv', self.priv), ('actions', action),
                                 ('masks', self.mask), ('starts', self.starts), ('logp', logp),
-                                ('q', q)):
+                                ('q', q), ('v', v)):
                 buf[name][t] = value
             tau_steps = self.mask[:, 3] > 0
             if tau_steps.any():
@@ -117,7 +119,7 @@ class RolloutCollector:
             buf['rewards'][t] = torch.as_tensor(np.asarray(reward, np.float32), device=dev)
             buf['dones'][t] = torch.as_tensor(done, device=dev)
             if cfg.bootstrap_truncated and (truncated & ~terminated).any():
-                buf['boot_q'][t] = self._final_q(truncated & ~terminated, info)
+                buf['boot_q'][t], buf['boot_v'][t] = self._final_q(truncated & ~terminated, info)
             self._record_episodes(info, stats)
             self._set_current(obs, info)
             self.starts = torch.as_tensor(done, device=dev)
@@ -125,21 +127,29 @@ class RolloutCollector:
             self.env_time += t2 - t1
         # Bootstrap the last step from the next frame (its action sampled, state not advanced).
         t0 = time.perf_counter()
-        _, _, q, _ = agent.step(self.obs, self.priv, self.starts, self.rstate, self.mask)
-        buf['boot_q'][-1] = torch.where(buf['dones'][-1], buf['boot_q'][-1], q)
+        _, _, q, v, _ = agent.step(self.obs, self.priv, self.starts, self.rstate, self.mask)
+        self._bootstrap(buf, steps - 1, q, v)
         self.infer_time += time.perf_counter() - t0
         buf['state0'] = tuple(torch.stack(s) for s in chunk_state)   # (C, layers, E, H)
         return buf, stats
 
+    @staticmethod
+    def _bootstrap(buf, t, q, v):
+        """Step t's boot_q / boot_v become the next step's Q / V where step t did not end."""
+        done = buf['dones'][t]
+        buf['boot_q'][t] = torch.where(done, buf['boot_q'][t], q)
+        buf['boot_v'][t] = torch.where(done, buf['boot_v'][t], v)
+
     def _final_q(self, which, info):
-        """Q(final obs, a ~ pi) for envs in `which`, continuing their pre-reset state."""
+        """Q(final obs, a ~ pi) and V(final obs) for envs in `which` (zeros elsewhere),
+        continuing their pre-reset state."""
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)
         state_list = _final_state(info, self.n)
-        out = torch.zeros(self.n, device=self.device)
+        out_q, out_v = torch.zeros(self.n, device=self.device), torch.zeros(self.n, device=self.device)
         ok = [i for i in idx if obs_list[i] is not None and state_list[i] is not None]
         if not ok:
-            return out
+            return out_q, out_v
         obs = torch.as_tensor(np.stack([obs_list[i] for i in ok]), device=self.device)
         priv = torch.as_tensor(np.stack([state_list[i] for i in ok]).astype(np.float32),
                                device=self.device)
@@ -148,9 +158,9 @@ class RolloutCollector:
         state = ((ah[:, sel], ac[:, sel]), (ch[:, sel], cc[:, sel]))
         starts = torch.zeros(len(ok), dtype=torch.bool, device=self.device)
         mask = self.position_mask.expand(len(ok), 4)
-        _, _, q, _ = self.agent.step(obs, priv, starts, state, mask)
-        out[sel] = q
-        return out
+        _, _, q, v, _ = self.agent.step(obs, priv, starts, state, mask)
+        out_q[sel], out_v[sel] = q, v
+        return out_q, out_v
 
     @staticmethod
     def _record_episodes(info, stats):

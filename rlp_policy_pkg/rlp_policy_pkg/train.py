@@ -288,7 +288,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
+             'critic': 'critic', 'baseline': 'baseline', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
@@ -318,6 +318,8 @@ def build_parser():
     p.add_argument('--value-norm', action=argparse.BooleanOptionalAction,
                    help='critic targets in running-statistics units (PopArt; default off)')
     p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
+    p.add_argument('--baseline', choices=('mean_action', 'taken_action'),
+                   help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")
     p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
     p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
