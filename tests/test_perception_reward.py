@@ -10,7 +10,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_percep
 
 from rlp_perception_pkg import synthetic  # noqa: E402
 from rlp_perception_pkg.prr import PRR  # noqa: E402
-from rlp_perception_pkg.reward import SPRReward, spr_terms  # noqa: E402
+from rlp_perception_pkg.reward import REWARD_TERMS, SPRReward, reward_params, spr_terms  # noqa: E402
 
 EPS = 1e-6
 
@@ -86,6 +86,31 @@ def test_sdc_scales_r_p_only():
     assert one(reward.step([12], [10]))['r_p'] == 0.0
     reward.reset()
     assert one(reward.step([12], [10]))['r_p'] == pytest.approx(math.exp(-3 * e), rel=1e-15)
+
+
+@pytest.mark.parametrize('terms', ['pr_cb_ms', 'pr_cb', 'pr'])
+def test_the_reward_ablation_keeps_only_its_terms(terms):
+    """Fig. 16: PR is r_p alone, PR+CB adds the combo reward, PR+CB+MS is eq. 22; the best
+    step is worth 1 in each, the off-plane penalty is the same."""
+    w_p, w_c, w_m = REWARD_TERMS[terms]
+    assert w_p + w_c + w_m == pytest.approx(1.0)
+    reward = SPRReward(params=reward_params(terms))
+    reward.reset()
+    steps = [one(reward.step([10], [10])), one(reward.step([10], [10])),  # combo 0, then 1
+             one(reward.step([10], [0])), one(reward.step([10], [0]))]    # miss 0, then 1
+    for s in steps:
+        expected = w_p * s['r_p'] + w_c * s['r_c'] + w_m * s['r_m']
+        assert s['reward'] == pytest.approx(expected, rel=1e-12)
+    assert steps[1]['reward'] - steps[0]['reward'] == pytest.approx(w_c * math.exp(-5 / (1 + EPS)), rel=1e-9)
+    assert steps[2]['reward'] - steps[3]['reward'] == pytest.approx(w_m * (1 - math.exp(-5)) + w_c * math.exp(-5 / (2 + EPS)), rel=1e-9)
+    off = one(reward.step([0], [0]))
+    assert off['reward'] == pytest.approx(w_p * off['r_p'] + w_c * off['r_c'] + w_m * off['r_m'] - 1.0)
+    assert reward_params(terms).w_p == w_p
+
+
+def test_an_unknown_reward_is_refused():
+    with pytest.raises(ValueError, match='reward must be one of'):
+        reward_params('pr_ms')
 
 
 def test_more_than_40_misses_terminate():

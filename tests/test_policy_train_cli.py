@@ -237,7 +237,15 @@ def test_init_log_std_replaces_the_checkpoints_sigma(tmp_path):
 def test_hyperparameter_flags_reach_the_config(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '96', '--c2', '0', '--actor-lr', '3e-4',
-                       '--init-log-std', '-1', '--value-norm', '--critic', 'v']) == 0
+                       '--init-log-std', '-1', '--value-norm', '--critic', 'v', '--reward', 'pr',
+                       '--baseline', 'taken_action']) == 0
     ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
     cfg = ckpt['config']
     assert (cfg.c2, cfg.actor_lr, cfg.init_log_std, cfg.value_norm, cfg.critic) == (0.0, 3e-4, -1.0, True, 'v')
+    assert (cfg.reward, cfg.baseline) == ('pr', 'taken_action')
+    # the reward's terms reach the SPR env the trainer builds
+    from rlp_policy_pkg.curricula import Curriculum
+    from rlp_policy_pkg.train import make_env
+    env = make_env('spr', cfg, 1, Curriculum(cfg.curriculum, cfg.total_frames))
+    params = env.reward_fn.params
+    assert (params.w_p, params.w_c, params.w_m) == (1.0, 0.0, 0.0)

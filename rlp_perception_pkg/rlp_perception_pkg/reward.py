@@ -19,8 +19,14 @@ action), given to reset(); without it r_p is not scaled.
 
 An episode is terminated when the laser is not on the plane or miss exceeds 40, and
 truncated after 256 steps; the two flags are independent, as in Gymnasium.
+
+The reward ablation of the paper's Fig. 16 (`reward_params(terms)`) keeps the sub-rewards a
+name lists: 'pr_cb_ms' the full reward, 'pr_cb' without r_m, 'pr' r_p alone. The paper gives
+w_p = 0.7 for PR+CB and its text stops there; the other weights are ours, chosen so that
+each set sums to 1 like the full one (the best step is worth 1 in all three). r^- and the
+episode ends stay the same in all three.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,6 +41,20 @@ class RewardParams:
     miss_limit: int = 40          # terminated when miss > this
     max_steps: int = 256          # truncated when this many steps are done
     sdc_gain: float = 20.0        # eq 24
+
+
+# (w_p, w_c, w_m) of each reward ablation (Fig. 16)
+REWARD_TERMS = {'pr_cb_ms': (0.7, 0.15, 0.15),   # eq. 22
+                'pr_cb': (0.7, 0.3, 0.0),        # w_p paper, w_c ours
+                'pr': (1.0, 0.0, 0.0)}           # ours
+
+
+def reward_params(terms='pr_cb_ms', **overrides):
+    """RewardParams with the weights of the named ablation (REWARD_TERMS)."""
+    if terms not in REWARD_TERMS:
+        raise ValueError(f'reward must be one of {sorted(REWARD_TERMS)}, got {terms!r}')
+    w_p, w_c, w_m = REWARD_TERMS[terms]
+    return replace(RewardParams(**overrides), w_p=w_p, w_c=w_c, w_m=w_m)
 
 
 def spr_terms(laser_px, overlap_px, combo, miss, params=RewardParams()):

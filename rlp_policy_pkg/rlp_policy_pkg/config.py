@@ -6,9 +6,12 @@ choice where the paper is silent, marked "ours".
 """
 import dataclasses
 
+from rlp_perception_pkg.reward import REWARD_TERMS
+
 NETWORKS = ('fc', 'lstm', 'lstm2', 'lstm3')
 ENCODERS = ('conv', 'keypoints')
 CURRICULA = ('eie', 'ere', 'lic', 'sdc')
+REWARDS = tuple(REWARD_TERMS)                    # 'pr_cb_ms' (paper), 'pr_cb', 'pr'
 
 
 @dataclasses.dataclass
@@ -25,6 +28,9 @@ class Config:
     precision: str = 'auto'        # ours: 'bf16' runs the encoder and the cores' input projections
                                    # in bfloat16 (networks.py), 'fp32' all in float32; 'auto' = bf16
                                    # where the hardware has it (AMX / AVX512-BF16 / CUDA)
+
+    reward: str = 'pr_cb_ms'      # the SPR reward's terms (eq. 22); 'pr_cb' or 'pr' for the
+                                   # ablation of Fig. 16 (rlp_perception_pkg.reward.REWARD_TERMS)
 
     # --- PPO, eqs. 7-10 ---
     total_frames: int = 10_000_000  # T
@@ -82,6 +88,8 @@ class Config:
             raise ValueError(f'keypoints must be >= 1, got {self.keypoints}')
         if self.curriculum not in CURRICULA:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
+        if self.reward not in REWARDS:
+            raise ValueError(f'reward must be one of {REWARDS}, got {self.reward!r}')
         if self.critic not in ('q', 'v'):
             raise ValueError(f"critic must be 'q' or 'v', got {self.critic!r}")
         if self.precision not in ('fp32', 'bf16', 'auto'):
@@ -122,7 +130,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
                'ckpt_every': (1, 1 << 20)}
 
 # What runs saved before a field existed trained with.
-LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action'}
+LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms'}
 
 
 RECIPES = {

@@ -38,7 +38,7 @@ from rlp_sim_pkg.patterns import parse_list
 
 from . import checkpoint as ckpt_io
 from . import ppo
-from .config import CURRICULA, ENCODERS, NETWORKS, RECIPES, Config, recipe
+from .config import CURRICULA, ENCODERS, NETWORKS, RECIPES, REWARDS, Config, recipe
 from .curricula import Curriculum
 from .distributed import Comm
 from .networks import Agent
@@ -60,7 +60,7 @@ def make_env(kind, cfg, num_envs, curriculum, patterns=None):
         from .toy_env import ToyVectorEnv
         return ToyVectorEnv(num_envs, **kwargs)
     from .vector_env import SPRVectorEnv
-    return SPRVectorEnv(num_envs, renderer='fast', **kwargs)
+    return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward, **kwargs)
 
 
 def _mean(values):
@@ -288,7 +288,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'baseline': 'baseline', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
+             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
@@ -317,6 +317,8 @@ def build_parser():
     p.add_argument('--max-steps', type=int, help='frames an episode (default 256)')
     p.add_argument('--value-norm', action=argparse.BooleanOptionalAction,
                    help='critic targets in running-statistics units (PopArt; default off)')
+    p.add_argument('--reward', choices=REWARDS,
+                   help='the SPR reward\'s terms: pr_cb_ms (paper, default), pr_cb or pr (Fig. 16 ablation)')
     p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
     p.add_argument('--baseline', choices=('mean_action', 'taken_action'),
                    help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")

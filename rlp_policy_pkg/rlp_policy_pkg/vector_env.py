@@ -43,7 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rlp_perception_pkg.prr import BatchPRR
-from rlp_perception_pkg.reward import RewardParams, SPRReward
+from rlp_perception_pkg.reward import SPRReward, reward_params
 from rlp_sim_pkg.batched_world import BatchedWorld
 from rlp_sim_pkg.patterns import LEARNED
 from rlp_sim_pkg.state import STATE_DIM
@@ -75,7 +75,7 @@ class SPRVectorEnv:
     metadata = {'autoreset_mode': 'SameStep'}
 
     def __init__(self, num_envs, *, patterns=LEARNED, tau=0.0, tau_mode='fixed', seed=0,
-                 renderer='fast', max_steps=256, autoreset=True):
+                 renderer='fast', max_steps=256, autoreset=True, reward='pr_cb_ms'):
         if tau_mode not in TAU_MODES:
             raise ValueError(f'tau_mode must be one of {TAU_MODES}, got {tau_mode!r}')
         self.num_envs = n = int(num_envs)
@@ -93,7 +93,7 @@ class SPRVectorEnv:
 
         self.world = BatchedWorld(n, IMAGE_SIZE, IMAGE_SIZE, renderer)
         self.prr = BatchPRR(n, IMAGE_SIZE, IMAGE_SIZE)
-        self.reward_fn = SPRReward(n, RewardParams(max_steps=self.max_steps))
+        self.reward_fn = SPRReward(n, reward_params(reward, max_steps=self.max_steps))
         self._seed(seed)
         # per-env episode state
         self.xd = np.zeros((n, 3))                       # x^d in rlp_base
