@@ -21,10 +21,9 @@ An episode is terminated when the laser is not on the plane or miss exceeds 40, 
 truncated after 256 steps; the two flags are independent, as in Gymnasium.
 
 The reward ablation of the paper's Fig. 16 (`reward_params(terms)`) keeps the sub-rewards a
-name lists: 'pr_cb_ms' the full reward, 'pr_cb' without r_m, 'pr' r_p alone. The paper gives
-w_p = 0.7 for PR+CB and its text stops there; the other weights are ours, chosen so that
-each set sums to 1 like the full one (the best step is worth 1 in all three). r^- and the
-episode ends stay the same in all three.
+name lists, with the paper's weights (section V-B): 'pr_cb_ms' the full reward, 'pr_cb'
+{0.7, 0.3, 0} without r_m, 'pr' {1, 0, 0} r_p alone; each set sums to 1, so the best step is
+worth 1 in all three. r^- and the episode ends stay the same in all three.
 """
 from dataclasses import dataclass, replace
 
@@ -45,8 +44,8 @@ class RewardParams:
 
 # (w_p, w_c, w_m) of each reward ablation (Fig. 16)
 REWARD_TERMS = {'pr_cb_ms': (0.7, 0.15, 0.15),   # eq. 22
-                'pr_cb': (0.7, 0.3, 0.0),        # w_p paper, w_c ours
-                'pr': (1.0, 0.0, 0.0)}           # ours
+                'pr_cb': (0.7, 0.3, 0.0),        # section V-B
+                'pr': (1.0, 0.0, 0.0)}           # section V-B
 
 
 def reward_params(terms='pr_cb_ms', **overrides):
