@@ -14,7 +14,7 @@ for pkg in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg'):
 from rlp_perception_pkg.reward import sdc_scale  # noqa: E402
 from rlp_policy_pkg.actions import ETA, initial_target  # noqa: E402
 from rlp_policy_pkg.env import SPREnv  # noqa: E402
-from rlp_policy_pkg.vector_env import SPRVectorEnv, sigmoid  # noqa: E402
+from rlp_policy_pkg.vector_env import SPRVectorEnv, nearest_pixels, sigmoid  # noqa: E402
 from rlp_sim_pkg import kinematics as K  # noqa: E402
 
 
@@ -218,3 +218,26 @@ def test_action_moves_the_dot_where_ik_aims_it():
         cos = moved @ commanded / (np.linalg.norm(moved) * np.linalg.norm(commanded))
         assert cos > 0.95
         assert 0.7 < np.linalg.norm(moved) / np.linalg.norm(commanded) < 1.4
+
+
+def test_next_pixel_is_the_remaining_pattern_pixel_nearest_the_laser():
+    masks = np.zeros((3, 8, 8), np.uint8)
+    masks[0, 2, 5] = masks[0, 6, 1] = 1          # env 0: two pattern pixels, (x=5, y=2) is nearer
+    masks[1, 3, 3] = 1                           # env 1: the laser is unseen
+    points = np.array([[4.0, 1.0], [np.nan, np.nan], [2.0, 2.0]])    # env 2: no pattern left
+    out = nearest_pixels(masks, points)
+    np.testing.assert_array_equal(out[0], [5, 2])
+    assert np.isnan(out[1:]).all()
+    env = SPRVectorEnv(2, tau=0.0, seed=0)
+    _, info = env.reset(seed=0)
+    for _ in range(3):
+        _, _, _, _, info = env.step(zeros(2))
+    nxt, laser = info['next_pixel'], info['laser_pixel']
+    ok = np.isfinite(laser).all(1)
+    assert ok.any()
+    for i in np.flatnonzero(ok):          # on the env's remaining pattern, and none nearer
+        x, y = nxt[i].astype(int)
+        ys, xs = np.nonzero(env.prr.pattern[i])
+        assert env.prr.pattern[i][y, x] > 0
+        d = (xs - laser[i, 0]) ** 2 + (ys - laser[i, 1]) ** 2
+        assert (x - laser[i, 0]) ** 2 + (y - laser[i, 1]) ** 2 == pytest.approx(d.min())

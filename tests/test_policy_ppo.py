@@ -204,3 +204,37 @@ def test_a_frozen_actor_lets_only_the_critic_learn():
     assert all(not torch.equal(a, b) for a, b in zip(critic, trainer.agent.critic_parameters()))
     trainer.train_iteration()                                # from frame 96 the actor learns
     assert all(not torch.equal(a, b) for a, b in zip(actor, trainer.agent.actor_parameters()))
+
+
+def test_the_auxiliary_loss_teaches_the_encoder_where_things_are():
+    """aux_coef > 0: the rollout keeps PRR's laser and next pattern pixel as [-1, 1] targets
+    and the update lowers the head's error on them; aux_coef = 0 builds no head (the paper)."""
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    assert Agent(tiny()).aux_head is None
+    cfg = tiny(aux_coef=1.0, rollout_frames=96, epochs=8, actor_lr=1e-3)
+    agent, buf = collect(cfg, SPRVectorEnv(3, tau_mode='policy', seed=0))
+    aux = buf['aux']
+    seen = torch.isfinite(aux)
+    assert seen.any() and (aux[seen].abs() <= 1).all()
+    assert not seen[buf['masks'][..., 3] == 1].any()         # tau steps have no targets
+    seqs = ppo.prepare(cfg, buf)
+    state = tuple(zip(seqs['state0'][::2], seqs['state0'][1::2]))
+
+    def error():
+        with torch.no_grad():
+            pred = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
+                                  seqs['masks'], state, aux=True)[3]
+        return ppo.masked_mse(pred, seqs['aux']).item()
+
+    before = error()
+    opt_actor, opt_critic = ppo.make_optimizers(agent, cfg)
+    metrics = ppo.update(agent, opt_actor, opt_critic, seqs, cfg)
+    assert metrics['aux_loss'] > 0
+    assert error() < 0.7 * before
+
+
+def test_masked_mse_ignores_unknown_targets():
+    pred = torch.tensor([[1.0, 2.0], [3.0, 4.0]])
+    target = torch.tensor([[0.0, float('nan')], [3.0, float('nan')]])
+    assert ppo.masked_mse(pred, target).item() == pytest.approx(0.5)
+    assert ppo.masked_mse(pred, torch.full_like(pred, float('nan'))).item() == 0.0

@@ -59,6 +59,10 @@ class Config:
                                    # head need not grow to returns of tens; measured in results/README
     bootstrap_truncated: bool = True  # ours: a time-limit end bootstraps from Q(final obs)
 
+    aux_coef: float = 0.0          # ours, optional: weight of an auxiliary loss on the encoder's
+                                   # features predicting PRR's laser centroid and the remaining
+                                   # pattern pixel nearest it (networks.Agent.aux_head); 0 = paper
+
     # --- distributed, eqs. 12-13 ---
     beta: float = 0.05             # workers: w <- beta * w_own + (1 - beta) * w_root
 
@@ -88,6 +92,8 @@ class Config:
             raise ValueError(f'keypoints must be >= 1, got {self.keypoints}')
         if self.curriculum not in CURRICULA:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
+        if not self.aux_coef >= 0:
+            raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
         if self.reward not in REWARDS:
             raise ValueError(f'reward must be one of {REWARDS}, got {self.reward!r}')
         if self.critic not in ('q', 'v'):
@@ -130,7 +136,8 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
                'ckpt_every': (1, 1 << 20)}
 
 # What runs saved before a field existed trained with.
-LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms'}
+LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
+          'aux_coef': 0.0}
 
 
 RECIPES = {

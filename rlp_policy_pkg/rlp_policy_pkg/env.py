@@ -9,7 +9,8 @@ tau_mode='policy', privileged state in info['state']. Unlike the vector env it d
 reset itself: after an episode ends, call reset() as with any gymnasium.Env.
 reset(options=...) may give 'pattern' (a name, superformula spec or PNG path), 'tau'
 (randomization level in [0, 1]) and 'seed' (the scene seed) for that episode.
-info is the vector env's, row 0; info['laser_pixel'] is None while no laser is seen.
+info is the vector env's, row 0; info['laser_pixel'] and info['next_pixel'] are None while
+no laser is seen.
 """
 import gymnasium as gym
 import numpy as np
@@ -64,8 +65,9 @@ class SPREnv(gym.Env):
 
 def _single(info):
     info = _first(info)
-    if not np.isfinite(info['laser_pixel']).all():
-        info['laser_pixel'] = None          # not seen (the vector env's NaN)
+    for key in ('laser_pixel', 'next_pixel'):
+        if not np.isfinite(info[key]).all():
+            info[key] = None                # not seen (the vector env's NaN)
     return info
 
 

@@ -242,6 +242,9 @@ class Agent(nn.Module):
         critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
+        # Ours, optional (Config.aux_coef): laser and next pattern pixel, (x, y) each in [-1, 1],
+        # read linearly off the encoder's features, so the encoder learns where things are.
+        self.aux_head = layer_init(nn.Linear(self.features, 4), 0.01) if cfg.aux_coef > 0 else None
         # Value normalization (ours, Config.value_norm): the head predicts Q in units of these
         # running statistics of the critic's targets, so an LSTM critic whose head starts near
         # |Q| <= 1 can follow SPR returns of tens; update_value_stats keeps Q itself unchanged.
@@ -257,8 +260,9 @@ class Agent(nn.Module):
         return self
 
     def actor_parameters(self):
+        aux = [*self.aux_head.parameters()] if self.aux_head is not None else []
         return [*self.cnn.parameters(), *self.actor_core.parameters(),
-                *self.mu_head.parameters(), self.log_std]
+                *self.mu_head.parameters(), self.log_std, *aux]
 
     def critic_parameters(self):
         return [*self.critic_core.parameters(), *self.q_head.parameters()]
@@ -316,10 +320,13 @@ class Agent(nn.Module):
             v, _ = self.critic(features, priv[None], mu[None], starts[None], c_state)
         return action, logp, q[0], v[0], (a_state, c_next)
 
-    def evaluate(self, obs, priv, action, starts, mask, state):
-        """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B)."""
+    def evaluate(self, obs, priv, action, starts, mask, state, aux=False):
+        """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B),
+        and with aux=True the auxiliary head's predictions (T, B, 4)."""
         features, mu, _ = self.actor(obs, starts, state[0])
         logp = masked_log_prob(mu, self.log_std, action, mask)
         entropy = masked_entropy(self.log_std, mask)
         q, _ = self.critic(features, priv, action, starts, state[1])
+        if aux:
+            return logp, entropy, q, self.aux_head(features.float())
         return logp, entropy, q

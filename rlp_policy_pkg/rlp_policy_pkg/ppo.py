@@ -54,6 +54,13 @@ def clipped_surrogate(ratio, adv, clip_eps):
     return -torch.min(ratio * adv, torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps) * adv).mean()
 
 
+def masked_mse(pred, target):
+    """Mean squared error over the finite entries of `target` (0 if there are none)."""
+    valid = torch.isfinite(target)
+    err = (pred - torch.nan_to_num(target)) ** 2 * valid
+    return err.sum() / valid.sum().clamp_min(1)
+
+
 def explained_variance(pred, target):
     var = target.var()
     return float('nan') if var == 0 else float(1 - (target - pred).var() / var)
@@ -86,7 +93,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     per_mb = cfg.minibatch_frames // cfg.seq_len
     if cfg.value_norm:
         agent.update_value_stats(seqs['targets'], VALUE_STATS_RATE)
-    sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0}
+    use_aux = cfg.aux_coef > 0 and train_actor
+    sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0,
+            'aux_loss': 0.0}
     n_mb = 0
     for _ in range(cfg.epochs):
         perm = torch.randperm(n_seq, device=seqs['obs'].device)
@@ -94,8 +103,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             idx = perm[start:start + per_mb]
             mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
             (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
-            logp, entropy, q = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'],
-                                              mb['masks'], ((ah, ac), (ch, cc)))
+            out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
+                                 ((ah, ac), (ch, cc)), aux=use_aux)
+            logp, entropy, q = out[:3]
             logratio = logp - mb['logp']
             ratio = logratio.exp()
             adv = mb['adv']
@@ -108,6 +118,10 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             loss = cfg.c1 * q_loss
             if train_actor:
                 loss = loss + policy_loss - cfg.c2 * entropy
+            aux_loss = torch.zeros(())
+            if use_aux:
+                aux_loss = masked_mse(out[3], mb['aux'])
+                loss = loss + cfg.aux_coef * aux_loss
 
             opt_actor.zero_grad(set_to_none=True)
             opt_critic.zero_grad(set_to_none=True)
@@ -123,6 +137,7 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
                 sums['policy_loss'] += policy_loss.item()
                 sums['q_loss'] += q_loss.item()
                 sums['entropy'] += entropy.item()
+                sums['aux_loss'] += aux_loss.item()
                 sums['approx_kl'] += ((ratio - 1) - logratio).mean().item()
                 sums['clip_frac'] += ((ratio - 1).abs() > cfg.clip_eps).float().mean().item()
             n_mb += 1

@@ -17,6 +17,7 @@ import time
 import numpy as np
 import torch
 
+from .actions import IMAGE_SIZE
 from .networks import POSITION_MASK, TAU_MASK
 
 
@@ -44,6 +45,13 @@ def _final_state(info, n):
     return [None] * n
 
 
+def aux_targets(info, n):
+    """(n, 4) float32: laser and next pattern pixel (x, y) scaled to [-1, 1], NaN where unknown."""
+    parts = [np.asarray(info.get(key, np.full((n, 2), np.nan)), np.float64).reshape(n, 2)
+             for key in ('laser_pixel', 'next_pixel')]
+    return (np.concatenate(parts, 1) / (IMAGE_SIZE / 2) - 1.0).astype(np.float32)
+
+
 class RolloutCollector:
     """Keeps the env's current observation and the recurrent state between rollouts."""
 
@@ -69,6 +77,7 @@ class RolloutCollector:
         tau_step = torch.as_tensor(np.asarray(info.get('tau_step', np.zeros(self.n, bool))),
                                    device=self.device)
         self.mask = torch.where(tau_step[:, None], self.tau_mask, self.position_mask)
+        self.aux = torch.as_tensor(aux_targets(info, self.n), device=self.device)
 
     def collect(self, steps, should_stop=None, check_every=16):
         """`steps` env steps -> (rollout dict, episode stats dict), or None if `should_stop()`."""
@@ -86,6 +95,7 @@ class RolloutCollector:
             'boot_q': torch.zeros((steps, n), device=dev),
             'v': torch.zeros((steps, n), device=dev),
             'boot_v': torch.zeros((steps, n), device=dev),
+            'aux': torch.zeros((steps, n, 4), device=dev),
         }
         chunk_state = [[] for _ in range(4)]    # actor h, c, critic h, c at each chunk start
         stats = {'r': [], 'l': [], 'remaining_prr': [], 'remaining_gt': [], 'tau': [],
@@ -103,7 +113,7 @@ class RolloutCollector:
                 self._bootstrap(buf, t - 1, q, v)
             for name, value in (('obs', self.obs), ('priv', self.priv), ('actions', action),
                                 ('masks', self.mask), ('starts', self.starts), ('logp', logp),
-                                ('q', q), ('v', v)):
+                                ('q', q), ('v', v), ('aux', self.aux)):
                 buf[name][t] = value
             tau_steps = self.mask[:, 3] > 0
             if tau_steps.any():

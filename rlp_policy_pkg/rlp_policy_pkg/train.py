@@ -48,7 +48,7 @@ COLUMNS = ('iteration', 'frames', 'wall_time', 'fps', 'episodes', 'episode_rewar
            'episode_length', 'remaining', 'remaining_prr', 'remaining_gt', 'tau', 'tau_chosen',
            'episode_tau',
            'policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
-           'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time')
+           'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time', 'aux_loss')
 
 
 def make_env(kind, cfg, num_envs, curriculum, patterns=None):
@@ -288,7 +288,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
+             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'aux_coef': 'aux_coef', 'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
@@ -319,6 +319,8 @@ def build_parser():
                    help='critic targets in running-statistics units (PopArt; default off)')
     p.add_argument('--reward', choices=REWARDS,
                    help='the SPR reward\'s terms: pr_cb_ms (paper, default), pr_cb or pr (Fig. 16 ablation)')
+    p.add_argument('--aux-coef', type=float,
+                   help='weight of the auxiliary loss on where the laser and the next pattern pixel are (ours; default 0)')
     p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
     p.add_argument('--baseline', choices=('mean_action', 'taken_action'),
                    help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")

@@ -31,7 +31,9 @@ at a tau step), 'tau' (N,) the current episode's tau (0 at a tau step), 'tau_ste
 'episode_start' (N,) True where the observation is an episode's first (tau step or first
 frame), 'remaining_prr' and 'remaining_gt' (N,) remaining pattern ratios from PRR and from
 ground truth, 'laser_pixel' (N, 2) the laser centroid in the observation (NaN if unseen),
-'pattern' (N,) the episodes' pattern names.
+'next_pixel' (N, 2) the remaining pattern pixel (PRR's) nearest the laser, NaN when either is
+missing (a target for the optional auxiliary loss, Config.aux_coef), 'pattern' (N,) the
+episodes' pattern names.
 
 Each env draws its episodes (pattern, scene seed) from its own generator seeded by
 (seed, env index), so a seed fixes every observation. reset(options=...) can fix the
@@ -53,6 +55,20 @@ from .actions import ACTION_CLIP, ETA, IMAGE_SIZE  # noqa: F401
 from .actions import initial_target, integrate, joint_targets
 
 TAU_MODES = ('fixed', 'policy')
+
+
+def nearest_pixels(masks, points):
+    """(N, H, W) masks, (N, 2) points (x, y) -> (N, 2): each mask's pixel nearest its point,
+    NaN where the point is NaN or the mask empty."""
+    out = np.full((len(masks), 2), np.nan)
+    for i, (mask, point) in enumerate(zip(masks, points)):
+        if not np.isfinite(point).all():
+            continue
+        ys, xs = np.nonzero(mask)
+        if len(xs):
+            k = np.argmin((xs - point[0]) ** 2 + (ys - point[1]) ** 2)
+            out[i] = xs[k], ys[k]
+    return out
 
 
 def sigmoid(x):
@@ -257,6 +273,7 @@ class SPRVectorEnv:
             'remaining_prr': self._remaining_prr.astype(np.float32),
             'remaining_gt': self._remaining_gt.astype(np.float32),
             'laser_pixel': self._laser_pixel.copy(),
+            'next_pixel': nearest_pixels(self.prr.pattern, self._laser_pixel),
             'pattern': self.episode_pattern.copy(),
         }
 
