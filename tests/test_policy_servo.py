@@ -44,6 +44,23 @@ def test_broyden_update_converges_to_a_linear_map():
     np.testing.assert_allclose(track.jacobian, true, atol=1e-3)
 
 
+def test_probing_and_executed_moves():
+    """What DAgger needs: which envs still probe, and telling Broyden the move that ran."""
+    servo = Servo()
+    servo.reset(3)
+    servo.tracks[0].jacobian = np.eye(2)                     # measured, no move yet
+    servo.tracks[1].jacobian = np.eye(2)
+    servo.tracks[1].last_u = np.array([1.0, 2.0])            # measured, moved
+    np.testing.assert_array_equal(servo.probing(), [False, False, True])
+    actions = np.arange(12, dtype=np.float32).reshape(3, 4)
+    servo.tracks[2].last_u = np.array([-4.0, 0.0])           # a probing move
+    servo.executed(actions, np.array([True, True, False]))
+    assert servo.tracks[0].last_u is None                    # nothing to correct
+    np.testing.assert_array_equal(servo.tracks[1].last_u, [5.0, 6.0])
+    assert servo.tracks[1].last_u.dtype == np.float64
+    np.testing.assert_array_equal(servo.tracks[2].last_u, [-4.0, 0.0])   # not in the mask
+
+
 def test_probing_measures_the_image_jacobian_of_the_dot():
     env = SPRVectorEnv(1, patterns=['circle'], tau=1.0, autoreset=False, seed=4)
     policy = ServoPolicy()

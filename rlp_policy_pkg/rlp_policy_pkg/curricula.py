@@ -8,13 +8,14 @@
 For the fixed ones the trainer calls env.set_tau(curriculum.tau(frames)) before every
 iteration's rollout; SDC runs the env with tau_mode='policy'.
 """
+from .config import CURRICULA
 
 
 class Curriculum:
     def __init__(self, name, total_frames):
         name = name.lower()
-        if name not in ('eie', 'ere', 'lic', 'sdc'):
-            raise ValueError(f"curriculum must be one of eie, ere, lic, sdc, got {name!r}")
+        if name not in CURRICULA:
+            raise ValueError(f"curriculum must be one of {', '.join(CURRICULA)}, got {name!r}")
         self.name, self.total_frames = name, int(total_frames)
 
     @property

@@ -133,13 +133,11 @@ def collect(env, servo, steps, rng, policy=None, beta=1.0, tau_target=0.9, p0=0.
         if policy is not None and beta < 1.0:
             mu = policy.act(obs, starts=info['episode_start'])
             # the servo's probing frames and the tau step are the servo's / collector's own
-            own = np.array([tr.jacobian is None for tr in servo.tracks]) | info['tau_step']
+            own = servo.probing() | info['tau_step']
             mix = beta * label[:, :3] + (1.0 - beta) * mu[:, :3]
             act[:, :3] = np.where(own[:, None], label[:, :3], mix)
             act[:, :3] = np.clip(act[:, :3], -ACTION_CLIP, ACTION_CLIP)
-            for i, tr in enumerate(servo.tracks):
-                if not own[i] and tr.last_u is not None:
-                    tr.last_u = act[i, 1:3].astype(np.float64)   # Broyden sees the executed move
+            servo.executed(act, ~own)
         ts = info['tau_step']
         act[ts, 3] = draw_tau_logits(rng, int(ts.sum()), p0, p1)
         label[ts] = 0.0

@@ -28,11 +28,12 @@ import math
 import torch
 from torch import nn
 
+from rlp_sim_pkg.state import STATE_DIM
+
 from .config import ENCODERS, Config
 
 OBS_SHAPE = (3, 96, 96)
 FEATURES = 32 * 12 * 12          # the paper's encoder
-STATE_DIM = 25
 ACTION_DIM = 4
 # Which action components a step's log-probability uses: positions (dx, dy, dz) on ordinary
 # frames, tau alone on the SDC tau step (DESIGN.md section 6).

@@ -35,15 +35,6 @@ def _per_env_final(info, key, n):
     return out
 
 
-def _final_state(info, n):
-    if 'final_state' in info:
-        return _per_env_final(info, 'final_state', n)
-    final_info = info.get('final_info')
-    if isinstance(final_info, dict) and 'state' in final_info:
-        return list(final_info['state'])
-    return [None] * n
-
-
 class RolloutCollector:
     """Keeps the env's current observation and the recurrent state between rollouts."""
 
@@ -145,7 +136,7 @@ class RolloutCollector:
         continuing their pre-reset state."""
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)
-        state_list = _final_state(info, self.n)
+        state_list = _per_env_final(info, 'final_state', self.n)
         out_q, out_v = torch.zeros(self.n, device=self.device), torch.zeros(self.n, device=self.device)
         ok = [i for i in idx if obs_list[i] is not None and state_list[i] is not None]
         if not ok:

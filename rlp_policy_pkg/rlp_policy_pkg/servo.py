@@ -21,7 +21,7 @@ import numpy as np
 
 from rlp_perception_pkg.prr import PRRParams, laser_mask, pattern_mask, plane_mask
 
-ACTION_MAX = 4.0
+from .actions import ACTION_CLIP
 
 
 @dataclass
@@ -82,6 +82,19 @@ class Servo:
                 continue             # blank observation; tau action 0 (sigmoid 0.5)
             actions[i, 1:3] = self._act_one(self.tracks[i], obs[i].transpose(1, 2, 0))
         return actions
+
+    def probing(self):
+        """(n,) bool: envs whose image Jacobian is not measured yet. Their moves must be
+        executed as the servo gives them, or it measures the Jacobian wrong."""
+        return np.array([t.jacobian is None for t in self.tracks], bool)
+
+    def executed(self, actions, envs):
+        """The position actions (n, 4) run instead of the servo's own in the envs of the mask
+        `envs`: Broyden's update then learns from the moves that really happened."""
+        for i in np.nonzero(envs)[0]:
+            t = self.tracks[i]
+            if t.last_u is not None:
+                t.last_u = actions[i, 1:3].astype(np.float64)
 
     # ---- one env ---------------------------------------------------------------------
     def _act_one(self, t, image):
@@ -156,7 +169,7 @@ class Servo:
         near = np.hypot(*(pts - q).T) <= self.params.stroke_radius
         goal = pts[near].mean(axis=0)
         u = np.linalg.solve(t.jacobian, goal - p)
-        scale = np.max(np.abs(u)) / ACTION_MAX
+        scale = np.max(np.abs(u)) / ACTION_CLIP
         return u / scale if scale > 1.0 else u
 
 

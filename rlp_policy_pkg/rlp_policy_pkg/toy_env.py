@@ -14,8 +14,7 @@ test in tests/test_policy_learns.py).
 """
 import numpy as np
 from gymnasium import spaces
-
-STATE_DIM = 25
+from rlp_sim_pkg.state import STATE_DIM
 
 
 class ToyVectorEnv:
