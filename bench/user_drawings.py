@@ -5,7 +5,7 @@ import time
 import cv2
 import numpy as np
 
-from rlp_policy_pkg.evaluate import run_episodes, episode_seed
+from rlp_policy_pkg.episodes import run_episodes, episode_seed
 from rlp_policy_pkg.policies import load_policy
 
 def star(path, width, size=512):

@@ -23,7 +23,7 @@ def worker(rank, port, out_dir):
 
     from rlp_policy_pkg.distributed import Comm
     from rlp_policy_pkg.toy_env import ToyVectorEnv
-    from rlp_policy_pkg.train import Trainer
+    from rlp_policy_pkg.trainer import Trainer
 
     comm = Comm.init('gloo', rank, 2, init_method=f'tcp://127.0.0.1:{port}', timeout_s=60)
     try:

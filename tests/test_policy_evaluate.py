@@ -14,8 +14,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg'):
     sys.path.insert(0, str(ROOT / pkg))
 
+from rlp_policy_pkg import episodes  # noqa: E402
 from rlp_policy_pkg import evaluate as E  # noqa: E402
+from rlp_policy_pkg import evaluation_tables  # noqa: E402
 from rlp_policy_pkg.policies import ServoPolicy, load_policy  # noqa: E402
+from rlp_sim_pkg.patterns import parse_list  # noqa: E402
 
 SUMMARY_KEYS = ('learned_mean_remaining_gt', 'learned_mean_remaining_prr',
                 'unlearned_mean_remaining_gt', 'learned_mean_hausdorff')
@@ -70,11 +73,11 @@ def test_cli_writes_tables_summary_and_figures(evaluated):
 
 
 def test_episodes_are_seeded_per_pattern_and_episode_and_repeat_exactly():
-    jobs = [(p, ep, E.episode_seed(p, ep)) for p in ('circle', 'eye') for ep in range(2)]
+    jobs = [(p, ep, episodes.episode_seed(p, ep)) for p in ('circle', 'eye') for ep in range(2)]
     assert len({j[2] for j in jobs}) == 4
-    assert E.episode_seed('circle', 1) == jobs[1][2]          # independent of the job list
-    first = E.run_episodes(ServoPolicy(), jobs, 1.0, num_envs=3)
-    again = E.run_episodes(ServoPolicy(), jobs[::-1], 1.0, num_envs=4)
+    assert episodes.episode_seed('circle', 1) == jobs[1][2]          # independent of the job list
+    first = episodes.run_episodes(ServoPolicy(), jobs, 1.0, num_envs=3)
+    again = episodes.run_episodes(ServoPolicy(), jobs[::-1], 1.0, num_envs=4)
     key = lambda e: (e.pattern, e.episode)                    # noqa: E731
     for a, b in zip(sorted(first, key=key), sorted(again, key=key)):
         assert (a.remaining_gt, a.remaining_prr, a.hausdorff) == \
@@ -82,9 +85,9 @@ def test_episodes_are_seeded_per_pattern_and_episode_and_repeat_exactly():
 
 
 def test_sdc_policies_get_the_tau_step_with_the_tau_forced():
-    jobs = [('lemniscate', 0, E.episode_seed('lemniscate', 0))]
-    plain = E.run_episodes(ServoPolicy(), jobs, 1.0)[0]
-    sdc = E.run_episodes(TauStepServo(), jobs, 1.0)[0]
+    jobs = [('lemniscate', 0, episodes.episode_seed('lemniscate', 0))]
+    plain = episodes.run_episodes(ServoPolicy(), jobs, 1.0)[0]
+    sdc = episodes.run_episodes(TauStepServo(), jobs, 1.0)[0]
     assert sdc.tau == 1.0
     # same scene, and the servo ignores the blank step: the same episode
     assert (sdc.remaining_gt, sdc.length) == (plain.remaining_gt, plain.length)
@@ -110,20 +113,20 @@ def test_paper_table_layout_with_an_empty_path():
              ('a', 0.0, 'lemniscate'): {'hausdorff': math.inf},     # no path: inf
              ('b', 0.0, 'circle'): {'hausdorff': 2.0},
              ('b', 0.0, 'lemniscate'): {'hausdorff': 6.0}}
-    header, rows, _ = E.paper_table(stats, 0.0, 'hausdorff', True)
+    header, rows, _ = evaluation_tables.paper_table(stats, 0.0, 'hausdorff', True)
     assert header == ['policy', '(a) circle', '(c) lemniscate', 'mean']
     assert rows[0][0] == 'a' and rows[0][2] == math.inf and rows[0][3] == 4.0
     assert rows[1] == ['b', 2.0, 6.0, 4.0]
-    assert E._fmt(math.inf, 'hausdorff') == 'inf'
+    assert evaluation_tables.fmt_value(math.inf, 'hausdorff') == 'inf'
 
 
 def test_pattern_groups_and_bad_input():
-    assert len(E.parse_patterns('learned')) == 15
-    assert len(E.parse_patterns('unlearned')) == 5
-    assert len(E.parse_patterns('all')) == 20
-    assert E.parse_patterns('circle, spark') == ['circle', 'spark']
+    assert len(parse_list('learned')) == 15
+    assert len(parse_list('unlearned')) == 5
+    assert len(parse_list('all')) == 20
+    assert parse_list('circle, spark') == ['circle', 'spark']
     with pytest.raises(ValueError):
-        E.parse_patterns('circle,nonsense')
+        parse_list('circle,nonsense')
     assert E.main(['--policy', 'servo', '--patterns', 'nonsense', '--no-progress']) == 2
     assert E.main(['--policy', 'servo', '--tau', '2', '--no-progress']) == 2
     assert E.main(['--policy', '/no/such/model.pt', '--no-progress']) == 2
@@ -194,10 +197,10 @@ def test_one_pattern_list_syntax_with_superformula_specs_and_pngs(tmp_path, caps
     cv2.rectangle(img, (20, 20), (60, 60), 0, 4)
     cv2.imwrite(str(png), img)
     spec = 'superformula:m=5,n1=2,n2=7,n3=7'
-    assert E.parse_patterns(f'circle,{spec},{png},spark') == ['circle', spec, str(png), 'spark']
-    assert E.parse_patterns(f'unlearned,{spec}')[-1] == spec
+    assert parse_list(f'circle,{spec},{png},spark') == ['circle', spec, str(png), 'spark']
+    assert parse_list(f'unlearned,{spec}')[-1] == spec
     with pytest.raises(ValueError, match='no pattern'):
-        E.parse_patterns('')
+        parse_list('')
     assert E.main(['--policy', 'servo', '--patterns', '', '--no-progress']) == 2
     assert 'no pattern' in capsys.readouterr().err
     # What README promises: a spec works wherever a pattern name does.

@@ -6,7 +6,9 @@ import pytest
 import torch
 
 from rlp_policy_pkg import checkpoint as ckpt_io
+from rlp_policy_pkg import dagger
 from rlp_policy_pkg import imitation as im
+from rlp_policy_pkg import imitation_training as training
 from rlp_policy_pkg.networks import Agent
 from rlp_policy_pkg.policies import load_policy
 from rlp_policy_pkg.servo import Servo
@@ -18,13 +20,13 @@ pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 def small_agent(seed=0):
     torch.manual_seed(seed)
-    cfg = im.sdc_config(hidden=16, seed=seed)
+    cfg = training.sdc_config(hidden=16, seed=seed)
     return Agent(cfg), cfg
 
 
 def test_collected_actions_are_the_servos():
     env = SPRVectorEnv(3, tau_mode='policy', seed=5)
-    block, stats = im.collect(env, Servo(), 24, np.random.default_rng(0), tau_target=0.9)
+    block, stats = dagger.collect(env, Servo(), 24, np.random.default_rng(0), tau_target=0.9)
     env.close()
     assert block.obs.shape == (24, 3, 3, 96, 96) and block.obs.dtype == torch.uint8
     # replay the recorded observations through a fresh servo: the labels are its actions
@@ -45,7 +47,7 @@ def test_collected_actions_are_the_servos():
 
 
 def test_tau_draws_cover_both_ends():
-    logits = im.draw_tau_logits(np.random.default_rng(0), 4000)
+    logits = dagger.draw_tau_logits(np.random.default_rng(0), 4000)
     tau = sigmoid(logits)
     assert 0.2 < np.mean(tau < 1e-9) < 0.3 and 0.2 < np.mean(tau > 1 - 1e-9) < 0.3
     middle = tau[(tau > 1e-9) & (tau < 1 - 1e-9)]
@@ -54,7 +56,7 @@ def test_tau_draws_cover_both_ends():
 
 def test_loss_decreases_on_a_fixed_batch():
     env = SPRVectorEnv(2, tau_mode='policy', seed=1)
-    block, _ = im.collect(env, Servo(), 32, np.random.default_rng(1))
+    block, _ = dagger.collect(env, Servo(), 32, np.random.default_rng(1))
     env.close()
     agent, _ = small_agent()
     opt = torch.optim.Adam(agent.actor_parameters(), lr=3e-3)
@@ -63,11 +65,11 @@ def test_loss_decreases_on_a_fixed_batch():
         with torch.no_grad():
             _, mu, _ = agent.actor(block.obs, block.starts | torch.arange(32)[:, None].eq(0),
                                    agent.actor_core.initial_state(2))
-            return float(im.imitation_loss(mu, block.target, block.tau_step)[0])
+            return float(training.imitation_loss(mu, block.target, block.tau_step)[0])
 
     before = loss_now()
     for _ in range(15):
-        im.train_block(agent, opt, block, seq_len=8)
+        training.train_block(agent, opt, block, seq_len=8)
     assert loss_now() < 0.7 * before
 
 
@@ -75,7 +77,7 @@ def test_loss_masks_positions_on_tau_steps():
     mu = torch.zeros(2, 1, 4)
     target = torch.tensor([[[4.0, 4.0, 4.0, 4.0]], [[0.0, 0.0, 0.0, 4.0]]])
     tau_step = torch.tensor([[True], [False]])
-    loss, pos, tau = im.imitation_loss(mu, target, tau_step, tau_weight=1.0)
+    loss, pos, tau = training.imitation_loss(mu, target, tau_step, tau_weight=1.0)
     assert float(pos) == 0.0            # the frame's positions match; the tau step's are ignored
     assert float(tau) == pytest.approx(1.0)  # the tau step's tau logit: (4 / 4)^2
 
@@ -83,7 +85,7 @@ def test_loss_masks_positions_on_tau_steps():
 def test_checkpoint_round_trips_through_load_actor(tmp_path):
     agent, cfg = small_agent(3)
     path = tmp_path / 'policy.pt'
-    ckpt_io.save(path, im.policy_payload(agent, cfg, {'round': 0, 'frames': 10}))
+    ckpt_io.save(path, training.policy_payload(agent, cfg, {'round': 0, 'frames': 10}))
     raw = torch.load(path, weights_only=True)
     assert raw['kind'] == 'policy' and raw['config']['curriculum'] == 'sdc'
     actor = ckpt_io.load_actor(path)
@@ -106,12 +108,12 @@ def test_dagger_aggregation_labels_policy_visited_states():
     with torch.no_grad():
         agent.mu_head.weight.zero_()
         agent.mu_head.bias.copy_(torch.tensor([0.0, 4.0, 0.0, 0.0]))
-    data = im.Dataset()
+    data = dagger.Dataset()
     env = SPRVectorEnv(2, tau_mode='policy', seed=2)
     rng = np.random.default_rng(2)
-    b0, _ = im.collect(env, Servo(), 20, rng)
+    b0, _ = dagger.collect(env, Servo(), 20, rng)
     data.add(b0)
-    b1, _ = im.collect(env, Servo(), 20, rng, policy=ckpt_io.Policy(agent), beta=0.0)
+    b1, _ = dagger.collect(env, Servo(), 20, rng, policy=ckpt_io.Policy(agent), beta=0.0)
     data.add(b1)
     env.close()
     assert data.frames == b0.frames + b1.frames == 80 and len(data.blocks) == 2
@@ -125,22 +127,22 @@ def test_dagger_aggregation_labels_policy_visited_states():
     assert np.abs(labels[:, 1:3]).max() > 0.5
     assert not np.allclose(labels[:, 1], 4.0)        # the policy's push is not the label
     # the cap drops the oldest blocks first
-    capped = im.Dataset(max_frames=50)
+    capped = dagger.Dataset(max_frames=50)
     capped.add(b0)
     capped.add(b1)
     assert capped.blocks == [b1]
 
 
 def test_train_updates_counts_and_logits():
-    assert im.logit(0.9) == pytest.approx(math.log(9.0))
+    assert dagger.logit(0.9) == pytest.approx(math.log(9.0))
     env = SPRVectorEnv(2, tau_mode='policy', seed=3)
-    block, _ = im.collect(env, Servo(), 16, np.random.default_rng(3))
+    block, _ = dagger.collect(env, Servo(), 16, np.random.default_rng(3))
     env.close()
-    data = im.Dataset()
+    data = dagger.Dataset()
     data.add(block)
     agent, _ = small_agent()
     opt = torch.optim.Adam(agent.actor_parameters(), lr=1e-3)
-    losses, done, frames = im.train_updates(agent, opt, data, 4, 8, np.random.default_rng(0),
+    losses, done, frames = training.train_updates(agent, opt, data, 4, 8, np.random.default_rng(0),
                                             streams=2)
     assert done == 4 and len(losses) == 4 and frames == 64
 

@@ -12,7 +12,7 @@ import torch
 
 from rlp_policy_pkg.config import Config
 from rlp_policy_pkg.toy_env import ToyVectorEnv
-from rlp_policy_pkg.train import Trainer
+from rlp_policy_pkg.trainer import Trainer
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
 

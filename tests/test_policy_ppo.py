@@ -10,7 +10,7 @@ from rlp_policy_pkg.curricula import Curriculum
 from rlp_policy_pkg.rollout import RolloutCollector
 from rlp_policy_pkg.networks import Agent
 from rlp_policy_pkg.toy_env import ToyVectorEnv
-from rlp_policy_pkg.train import Trainer
+from rlp_policy_pkg.trainer import Trainer
 
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')

@@ -11,7 +11,8 @@ import pytest
 import torch
 
 from rlp_policy_pkg import checkpoint
-from rlp_policy_pkg.train import COLUMNS, main
+from rlp_policy_pkg.run_log import COLUMNS
+from rlp_policy_pkg.train import main
 
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
@@ -172,7 +173,7 @@ def test_workers_2_launches_two_gloo_processes_and_resumes(tmp_path, capsys):
 
 def test_init_starts_the_actor_from_a_policy_and_takes_its_shape(tmp_path):
     from rlp_policy_pkg.config import Config
-    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.imitation_training import policy_payload
     from rlp_policy_pkg.networks import Agent
     torch.manual_seed(3)
     cfg = Config(encoder='keypoints', keypoints=4, hidden=12, curriculum='sdc')
@@ -194,7 +195,7 @@ def test_init_starts_the_actor_from_a_policy_and_takes_its_shape(tmp_path):
 
 def test_init_refuses_a_conflicting_width_and_resume_together(tmp_path, capsys):
     from rlp_policy_pkg.config import Config
-    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.imitation_training import policy_payload
     from rlp_policy_pkg.networks import Agent
     cfg = Config(hidden=12)
     init = tmp_path / 'init.pt'
@@ -222,7 +223,7 @@ def test_bad_arguments_are_one_line_errors_and_write_nothing(tmp_path, capsys, a
 
 def test_init_log_std_replaces_the_checkpoints_sigma(tmp_path):
     from rlp_policy_pkg.config import Config
-    from rlp_policy_pkg.imitation import policy_payload
+    from rlp_policy_pkg.imitation_training import policy_payload
     from rlp_policy_pkg.networks import Agent
     cfg = Config(hidden=8)
     init = tmp_path / 'init.pt'
@@ -245,7 +246,7 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
     assert (cfg.reward, cfg.baseline) == ('pr', 'taken_action')
     # the reward's terms reach the SPR env the trainer builds
     from rlp_policy_pkg.curricula import Curriculum
-    from rlp_policy_pkg.train import make_env
+    from rlp_policy_pkg.trainer import make_env
     env = make_env('spr', cfg, 1, Curriculum(cfg.curriculum, cfg.total_frames))
     params = env.reward_fn.params
     assert (params.w_p, params.w_c, params.w_m) == (1.0, 0.0, 0.0)

@@ -113,7 +113,7 @@ def test_the_servo_traces_a_thin_line_drawing(tmp_path):
     # 0.62-0.77 of such a drawing (it was grey in the camera image, under PRR's threshold).
     # Fixed seeds: on about 2 in 100 scenes at tau 1 the servo misses a tip of this star,
     # pen- or marker-drawn alike.
-    from rlp_policy_pkg.evaluate import run_episodes
+    from rlp_policy_pkg.episodes import run_episodes
     from rlp_policy_pkg.policies import ServoPolicy
     path = save(tmp_path, 'star2', star(2))
     for tau in (0.0, 1.0):

@@ -12,6 +12,11 @@ Without torchrun, `Comm.single()` is one process and every collective is a no-op
 """
 import datetime
 import os
+import signal
+import socket
+import subprocess
+import sys
+import time
 
 import torch
 import torch.distributed as dist
@@ -114,3 +119,30 @@ class Comm:
         t = torch.tensor([1 if flag else 0], dtype=torch.int32)
         dist.all_reduce(t, op=dist.ReduceOp.MAX, group=self.cpu_group)
         return bool(t.item())
+
+
+def launch_local(module, argv, workers):
+    """`python -m module argv` as N local workers (what torchrun would start), gloo over
+    loopback; signals are forwarded to them. -> the exit code furthest from 0."""
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    procs = []
+    for rank in range(workers):
+        env = dict(os.environ, RANK=str(rank), LOCAL_RANK=str(rank), WORLD_SIZE=str(workers),
+                   LOCAL_WORLD_SIZE=str(workers), MASTER_ADDR='127.0.0.1', MASTER_PORT=str(port))
+        env.setdefault('GLOO_SOCKET_IFNAME', 'lo')
+        procs.append(subprocess.Popen([sys.executable, '-m', module, *argv], env=env))
+
+    def forward(signum, frame):
+        for proc in procs:
+            if proc.poll() is None:
+                proc.send_signal(signum)
+    signal.signal(signal.SIGTERM, forward)
+    signal.signal(signal.SIGINT, forward)
+    # A worker that fails leaves the others waiting in a collective: stop them too.
+    while any(proc.poll() is None for proc in procs):
+        if any(proc.poll() not in (None, 0) for proc in procs):
+            forward(signal.SIGKILL, None)
+        time.sleep(0.2)
+    return max((proc.returncode for proc in procs), key=abs)
