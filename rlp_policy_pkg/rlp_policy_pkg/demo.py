@@ -17,46 +17,36 @@ for the policy's 256 frames. Written to --out (default out/):
     summary.csv, summary.md   remaining ratio and Hausdorff distance per episode
     launch.log           what the graph's processes printed
 
-Every process it started is stopped at the end (SIGINT to the launch, then SIGTERM and
+This module is the command line and the recording node; demo_run.py starts, drives and
+stops the graph, demo_report.py writes the files. Every process it started is stopped at the end (SIGINT to the launch, then SIGTERM and
 SIGKILL to whatever is left), also on Ctrl-C or an error.
 """
 import argparse
-import csv
 import math
 import os
-import signal
-import subprocess
 import sys
 import time
-from types import SimpleNamespace
 
 import numpy as np
-import psutil
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32, Header
 from std_srvs.srv import Trigger
 
-from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
-from rlp_perception_pkg.prr import PRR
+from rlp_sim_pkg.patterns import parse_list
 
-from . import animation
-from . import evaluation_figures as figs
 from .bag_record import BagRecorder
-from .evaluate import parse_patterns
+from .demo_report import slug, write_episode, write_summary
+from .demo_run import FRAMES, Demo, launch_graph, stamp_ns, stop
+from .evaluation_figures import paper_label
 
 EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-GRAPH_NODES = ('sim_node', 'perception_node', 'policy_node')
-START_TIMEOUT_S = 90.0          # pybullet and torch take a while to import on a slow machine
-FRAMES = 256                    # policy_node's episode (its episode_frames)
-AFTER_FRAMES = 3                # frames after the episode's end, so the last outputs are in
 
 
 def build_parser():
@@ -80,10 +70,6 @@ def build_parser():
     p.add_argument('--bag', default=True, action=argparse.BooleanOptionalAction,
                    help='record the topics into OUT/demo.bag (default: yes)')
     return p
-
-
-def stamp_ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class Recorder(Node):
@@ -152,189 +138,10 @@ class Recorder(Node):
         self.joints = [j for j in self.joints if j[0] >= ns]
 
 
-class Demo:
-
-    def __init__(self, args, executor, node):
-        self.args, self.executor, self.node = args, executor, node
-        self.last_episode_id = None
-        self.policy_name = args.policy or 'default'
-        node.frame_ns = int(1e9 / args.rate)
-
-    def spin_until(self, predicate, timeout, what):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'timed out after {timeout:g} s waiting for {what}')
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def call(self, client, request, what):
-        self.spin_until(client.service_is_ready, 10.0, what)
-        future = client.call_async(request)
-        self.spin_until(future.done, 10.0, what)
-        return future.result()
-
-    def wait_for_graph(self, launch):
-        log = os.path.join(self.args.out, 'launch.log')
-
-        def up():
-            if launch.poll() is not None:
-                raise RuntimeError(f'the launch exited with code {launch.returncode}; see {log}')
-            with open(log) as f:            # a node that fails at start-up says why there
-                died = [line for line in f if 'process has died' in line or ': error: ' in line]
-            if died:
-                raise RuntimeError(f'a node failed to start: {died[0].strip()} (see {log})')
-            names = {name for name, _ in self.node.get_node_names_and_namespaces()}
-            return names.issuperset(GRAPH_NODES) and self.node.images \
-                and self.node.start_client.service_is_ready() \
-                and self.node.param_client.service_is_ready() \
-                and self.node.count_publishers('/rlp/joint_command') >= 1
-        self.spin_until(up, START_TIMEOUT_S, 'the graph to come up')
-
-    def run_episode(self, number, pattern, seed):
-        a, node = self.args, self.node
-        request = SetParameters.Request(parameters=[
-            Parameter('pattern', value=pattern).to_parameter_msg(),
-            Parameter('tau', value=float(a.tau)).to_parameter_msg(),
-            Parameter('seed', value=int(seed)).to_parameter_msg()])
-        for result in self.call(node.param_client, request, '/sim_node/set_parameters').results:
-            if not result.successful:
-                raise RuntimeError(f'sim_node refused the parameters: {result.reason}')
-        reply = self.call(node.start_client, Trigger.Request(), '/rlp/start')
-        if not reply.success:
-            raise RuntimeError(f'/rlp/start failed: {reply.message}')
-        # The episode's stamp: every frame stamped from it on shows the new scene.
-        self.spin_until(lambda: node.episode is not None and node.episode.frame_id
-                        not in (None, self.last_episode_id), 10.0, '/rlp/episode')
-        self.last_episode_id = node.episode.frame_id
-        start = stamp_ns(node.episode.stamp)
-        node.forget_before(start)
-        wanted = FRAMES + AFTER_FRAMES
-        # by stamp, not arrival: an old scene's frame that arrives after forget_before()
-        # would otherwise be taken for the episode's first
-        episode_frames = lambda: [f for f in node.images if f[0] >= start]  # noqa: E731
-        self.spin_until(lambda: len(episode_frames()) >= wanted, 3.0 * wanted / a.rate + 20.0,
-                        f'{wanted} /prr/image frames')
-        frames = episode_frames()[:FRAMES]
-        end = frames[-1][0]
-        return self.measure(number, pattern, seed, start, frames, end)
-
-    def measure(self, number, pattern, seed, start, frames, end):
-        node = self.node
-        first, last = frames[0][1], frames[-1][1]
-        prr = PRR(*first.shape[:2])
-        prr.reset(first)                      # what perception_node took as the pattern
-        path = [node.pixels[t][:2] for t, _ in frames if t in node.pixels]
-        path = np.array([p for p in path if math.isfinite(p[0]) and math.isfinite(p[1])],
-                        np.float64).reshape(-1, 2)
-        joints = [j for j in node.joints if start <= j[0] <= end]
-        ep = SimpleNamespace(
-            number=number, pattern=pattern, seed=seed, tau=self.args.tau, frames=len(frames),
-            remaining=node.remaining,         # the laser is off by now: the episode's last
-            hausdorff=hausdorff_distance(mask_points(prr.pattern), path),
-            path=path, first_image=first, last_image=last, joints=joints, start=start)
-        ep.remaining_gt = ep.remaining        # path_figure's label reads this field
-        base = os.path.join(self.args.out, f'ep{number:02d}_{_slug(pattern)}')
-        ep.png = figs.path_figure([ep], base + '.png', title=(
-            f'episode {number}, tau {ep.tau:g}, seed {seed}, {self.policy_name}\n'
-            f'Hausdorff {ep.hausdorff:.1f} px'), remaining_label='λ')
-        camera = [(t, im) for t, im in node.camera if start <= t <= end]
-        ep.gif = animation.write_gif(base + '.gif', camera, frames, node.pixels)
-        ep.csv = base + '.csv'
-        with open(ep.csv, 'w', newline='') as f:
-            w = csv.writer(f)
-            w.writerow(['t_s', 'pan_rad', 'tilt_rad', 'pan_vel_rad_s', 'tilt_vel_rad_s',
-                        'laser_x_px', 'laser_y_px', 'laser_area_px'])
-            for t, pan, tilt, vpan, vtilt in joints:
-                x, y, area = node.pixels.get(t, (math.nan, math.nan, 0.0))
-                w.writerow([f'{(t - start) / 1e9:.4f}', f'{pan:.6f}', f'{tilt:.6f}',
-                            f'{vpan:.6f}', f'{vtilt:.6f}', f'{x:.3f}', f'{y:.3f}', f'{area:g}'])
-        return ep
-
-
-def _slug(pattern):
-    return ''.join(c if c.isalnum() else '_' for c in os.path.basename(pattern))[:40]
-
-
-def write_summary(episodes, args, policy_name, wall_s, late=(0, 0), bag=None):
-    with open(os.path.join(args.out, 'summary.csv'), 'w', newline='') as f:
-        w = csv.writer(f)
-        w.writerow(['episode', 'pattern', 'tau', 'seed', 'policy', 'frames', 'remaining',
-                    'hausdorff_px', 'path_points', 'figure', 'trajectory', 'animation'])
-        for e in episodes:
-            w.writerow([e.number, e.pattern, e.tau, e.seed, policy_name, e.frames,
-                        f'{e.remaining:.4f}', f'{e.hausdorff:.2f}', len(e.path),
-                        os.path.basename(e.png), os.path.basename(e.csv),
-                        os.path.basename(e.gif)])
-    n = len(episodes)
-    lines = [f'# Demo: {n} episode{"s" * (n != 1)}, {policy_name} policy, tau {args.tau:g}', '',
-             f'{FRAMES} frames an episode at {args.rate:g} frames/s, '
-             f'{args.renderer} renderer; wall time {wall_s:.0f} s; {late[0]} of {late[1]} '
-             'joint commands arrived later than one frame.', '',
-             '| episode | pattern | seed | remaining λ | Hausdorff (px) | animation |',
-             '|---|---|---|---|---|---|']
-    for e in episodes:
-        gif = os.path.basename(e.gif)
-        lines.append(f'| {e.number} | {figs.paper_label(e.pattern)} | {e.seed} | '
-                     f'{e.remaining:.3f} | {e.hausdorff:.1f} | [{gif}]({gif}) |')
-    if episodes:
-        finite = [e.hausdorff for e in episodes if math.isfinite(e.hausdorff)]
-        lines.append(f'| mean | | | {np.mean([e.remaining for e in episodes]):.3f} | '
-                     f'{np.mean(finite) if finite else math.inf:.1f} | |')
-    if bag is not None:
-        lines += ['', f'The run\'s topics, as a rosbag2 in MCAP (`ros2 bag info {bag.path}`, '
-                  f'`ros2 bag play {bag.path}`, or Foxglove): {sum(bag.counts.values())} '
-                  f'messages, {_size_mb(bag.path):.1f} MB.', '',
-                  '| topic | type | messages |', '|---|---|---|']
-        lines += [f'| `{topic}` | {msgtype} | {bag.counts[topic]} |'
-                  for topic, (msgtype, _) in bag.topics.items()]
-    with open(os.path.join(args.out, 'summary.md'), 'w') as f:
-        f.write('\n'.join(lines) + '\n')
-    return '\n'.join(lines)
-
-
-def _size_mb(path):
-    return sum(f.stat().st_size for f in os.scandir(path) if f.is_file()) / 1e6
-
-
-def launch_graph(args, log):
-    cmd = ['ros2', 'launch', 'rlp_sim_pkg', 'sim.launch.py', f'tau:={args.tau}',
-           f'seed:={args.seed}', f'renderer:={args.renderer}', f'rate:={args.rate}',
-           f'policy:={args.policy}', f'model:={args.model}']
-    # Its own session: a Ctrl-C reaches this process only, which then stops the graph in order.
-    return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                            start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED='1'))
-
-
-def stop(launch, timeout=20.0):
-    """SIGINT to the launch (it stops its nodes), then SIGTERM/SIGKILL to what is left."""
-    try:
-        family = [psutil.Process(launch.pid)] + psutil.Process(launch.pid).children(recursive=True)
-    except psutil.NoSuchProcess:
-        family = []
-    if launch.poll() is None:
-        launch.send_signal(signal.SIGINT)
-    try:
-        launch.wait(timeout)
-    except subprocess.TimeoutExpired:
-        pass
-    for sig in (signal.SIGTERM, signal.SIGKILL):
-        alive = [p for p in family if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
-        if not alive:
-            break
-        for p in alive:
-            try:
-                p.send_signal(sig)
-            except psutil.NoSuchProcess:
-                pass
-        psutil.wait_procs(alive, timeout=5.0)
-    if launch.poll() is None:
-        launch.wait(5.0)
-
-
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
-        patterns = parse_patterns(args.pattern)
+        patterns = parse_list(args.pattern)
         if args.episodes < 0:
             raise ValueError(f'--episodes must be >= 0 (0: one per pattern), got {args.episodes}')
         if not 0.0 <= args.tau <= 1.0:
@@ -349,7 +156,7 @@ def main(argv=None):
     print(f'demo: {count} episodes of {FRAMES} frames at tau {args.tau:g}; '
           f'starting the simulated graph (log: {args.out}/launch.log)', flush=True)
 
-    episodes, code = [], 0
+    runs, code = [], 0
     with open(os.path.join(args.out, 'launch.log'), 'w') as log:
         launch = launch_graph(args, log)
         rclpy.init(args=[])                 # not sys.argv: those are the demo's
@@ -360,20 +167,20 @@ def main(argv=None):
             executor.add_node(node)
             demo = Demo(args, executor, node)
             demo.wait_for_graph(launch)
-            demo.policy_name = _policy_from_log(args.out) or demo.policy_name
+            policy = demo.policy_name()
             print(f'demo: graph up after {time.monotonic() - t0:.0f} s '
-                  f'({demo.policy_name} policy)', flush=True)
+                  f'({policy} policy)', flush=True)
             if args.bag:
                 bag = BagRecorder(os.path.join(args.out, 'demo.bag')).subscribe(node)
             for number, pattern, seed in jobs:
                 t = time.monotonic()
-                e = demo.run_episode(number, pattern, seed)
-                episodes.append(e)
-                print(f'[{number:2d}/{count}] {figs.paper_label(pattern):22s} seed {seed:3d}  '
-                      f'remaining {e.remaining:.3f}  Hausdorff {e.hausdorff:5.1f} px  '
+                e, rec = demo.run_episode(number, pattern, seed, policy)
+                files = write_episode(os.path.join(args.out, f'ep{number:02d}_{slug(pattern)}'),
+                                      e, rec)
+                runs.append((e, files))
+                print(f'[{number:2d}/{count}] {paper_label(pattern):22s} seed {seed:3d}  '
+                      f'remaining {e.remaining_prr:.3f}  Hausdorff {e.hausdorff:5.1f} px  '
                       f'({time.monotonic() - t:.1f} s)', flush=True)
-            # launch may flush policy_node's start-up line only after the graph is up
-            demo.policy_name = _policy_from_log(args.out) or demo.policy_name
         except (KeyboardInterrupt, ExternalShutdownException):
             print('demo: interrupted; stopping the graph', flush=True)
             code = 130
@@ -388,25 +195,13 @@ def main(argv=None):
             rclpy.try_shutdown()
             stop(launch)
     wall = time.monotonic() - t0
-    if episodes:
-        late = (demo.node.late_commands, demo.node.commands)
-        print(write_summary(episodes, args, demo.policy_name, wall, late, bag))
-        print(f'demo: wrote {len(episodes)} figures, animations and trajectories, '
+    if runs:
+        late = (node.late_commands, node.commands)
+        print(write_summary(runs, args, policy, wall, late, bag))
+        print(f'demo: wrote {len(runs)} figures, animations and trajectories, '
               f'{"demo.bag/, " if bag else ""}summary.md and summary.csv to {args.out}/ '
               f'in {wall:.0f} s', flush=True)
     return code
-
-
-def _policy_from_log(out):
-    """policy_node says which policy it runs ('policy_node: servo policy on cpu')."""
-    try:
-        with open(os.path.join(out, 'launch.log')) as f:
-            for line in f:
-                if 'policy_node: ' in line and ' policy on ' in line:
-                    return line.split('policy_node: ')[-1].split(' policy on ')[0]
-    except OSError:
-        pass
-    return None
 
 
 if __name__ == '__main__':

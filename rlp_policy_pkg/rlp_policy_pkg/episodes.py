@@ -22,7 +22,8 @@ from .vector_env import SPRVectorEnv
 
 @dataclass
 class Episode:
-    """One evaluated episode."""
+    """One evaluated episode: of run_episodes here, or of the demo on the ROS graph (which
+    has no ground truth and no reward: NaN there)."""
     policy: str
     tau: float
     pattern: str

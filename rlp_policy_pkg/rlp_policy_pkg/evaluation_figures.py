@@ -22,9 +22,9 @@ TRAINING_COLUMNS = ('frames', 'episode_reward', 'remaining', 'tau')
 HELDOUT_COLUMNS = ('remaining_gt_tau0', 'remaining_gt_tau1')
 
 
-def path_figure(episodes, path, title='', remaining_label='λ GT'):
-    """One PNG: an image pair per episode (evaluate.Episode with path and images); the
-    right image is titled with `remaining_label` and the episode's remaining_gt."""
+def path_figure(episodes, path, title='', remaining_label='λ GT', remaining='remaining_gt'):
+    """One PNG: an image pair per episode (episodes.Episode with path and images); the
+    right image is titled with `remaining_label` and the episode's field `remaining`."""
     rows = (len(episodes) + PAIRS_PER_ROW - 1) // PAIRS_PER_ROW
     cols = min(len(episodes), PAIRS_PER_ROW)
     fig, axes = plt.subplots(rows, 2 * cols, figsize=(2.4 * cols * 1.0, 1.35 * rows + 0.4),
@@ -39,7 +39,7 @@ def path_figure(episodes, path, title='', remaining_label='λ GT'):
             left.plot(e.path[:, 0], e.path[:, 1], '.', color='red', ms=1.5)
         right.imshow(e.last_image, interpolation='nearest')
         left.set_title(paper_label(e.pattern), fontsize=6, loc='left')
-        right.set_title(f'{remaining_label} {e.remaining_gt:.3f}', fontsize=6, loc='right')
+        right.set_title(f'{remaining_label} {getattr(e, remaining):.3f}', fontsize=6, loc='right')
     if title:
         fig.suptitle(title, fontsize=7)
     fig.tight_layout(pad=0.3)

@@ -103,5 +103,11 @@ def load_policy(name_or_path, device='cpu', deterministic=True):
     except Exception as e:          # any loader failure becomes the one-line start-up error
         message = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ValueError(f'cannot load model {path}: {message}') from None
-    name = 'rl' if name_or_path == 'rl' else os.path.splitext(os.path.basename(path))[0]
-    return ActorPolicy(actor, name, deterministic, uses_tau_step)
+    return ActorPolicy(actor, policy_name(name_or_path), deterministic, uses_tau_step)
+
+
+def policy_name(name_or_path):
+    """The name load_policy gives a policy: 'servo', 'rl', or the checkpoint file's stem."""
+    if name_or_path in ('servo', 'rl'):
+        return name_or_path
+    return os.path.splitext(os.path.basename(os.fspath(name_or_path)))[0]
