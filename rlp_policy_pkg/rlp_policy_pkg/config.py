@@ -66,7 +66,7 @@ class Config:
     curriculum: str = 'sdc'
     envs_per_worker: int = 8       # ours
     seed: int = 0
-    ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see train.py)
+    ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see trainer.py)
     max_steps: int = 256           # frames an episode
 
     def check_sizes(self):

@@ -8,7 +8,8 @@ takes the soft target update
 
 Launched by torchrun (RANK / WORLD_SIZE / MASTER_ADDR in the environment): gloo on CPU, NCCL
 on GPU (rollouts and small objects still travel over a gloo group, parameters over NCCL).
-Without torchrun, `Comm.single()` is one process and every collective is a no-op.
+Without torchrun, `Comm.single()` is one process and every collective is a no-op, and
+`launch_local` starts N workers on this machine as torchrun would.
 """
 import datetime
 import os

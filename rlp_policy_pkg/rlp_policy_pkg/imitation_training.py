@@ -11,6 +11,7 @@ from . import checkpoint as ckpt_io
 from .actions import ACTION_CLIP
 from .config import recipe
 from .episodes import episode_seed, run_episodes
+from .networks import OBS_SHAPE
 from .policies import ActorPolicy
 
 
@@ -79,6 +80,7 @@ def sdc_config(hidden=128, seed=0, encoder='conv'):
 
 
 def policy_payload(agent, cfg, counters):
+    """A 'policy' checkpoint (checkpoint.py) of the agent's actor: what load_policy reads."""
     actor = {k: v.detach().cpu().clone() for k, v in agent.state_dict().items()
              if k.startswith(ckpt_io.ACTOR_PREFIXES)}
     return {'format': ckpt_io.FORMAT, 'version': ckpt_io.VERSION, 'kind': 'policy',
@@ -101,7 +103,7 @@ def heldout_eval(agent, episodes=2, taus=(0.0, 1.0), patterns=LEARNED, base_seed
                     float(np.mean([e.reward for e in eps])))
     agent.train()
     with torch.no_grad():
-        blank = torch.zeros(1, 1, 3, 96, 96, dtype=torch.uint8, device=device)
+        blank = torch.zeros(1, 1, *OBS_SHAPE, dtype=torch.uint8, device=device)
         _, mu, _ = agent.actor(blank, torch.ones(1, 1, dtype=torch.bool, device=device),
                                agent.actor_core.initial_state(1, device))
     return out, float(torch.sigmoid(mu[0, 0, 3]))
