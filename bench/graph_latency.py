@@ -31,11 +31,10 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Image, JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from rlp_policy_pkg.demo import stop  # noqa: E402
+from rlp_policy_pkg.demo_run import FRAMES, stop  # noqa: E402
+from rlp_policy_pkg.demo_run import GRAPH_NODES as NODES  # noqa: E402
 
-NODES = ('sim_node', 'perception_node', 'policy_node')
 GOAL_P99_MS = 10.0
-FRAMES = 256                    # policy_node's episode
 
 
 class Meter(Node):
