@@ -18,8 +18,9 @@ for the policy's 256 frames. Written to --out (default out/):
     launch.log           what the graph's processes printed
 
 This module is the command line and the recording node; demo_run.py starts, drives and
-stops the graph, demo_report.py writes the files. Every process it started is stopped at the end (SIGINT to the launch, then SIGTERM and
-SIGKILL to whatever is left), also on Ctrl-C or an error.
+stops the graph, demo_report.py writes the files. Every process it started is stopped at
+the end (SIGINT to the launch, then SIGTERM and SIGKILL to whatever is left), also on
+Ctrl-C or an error.
 """
 import argparse
 import math
