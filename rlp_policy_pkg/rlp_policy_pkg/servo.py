@@ -59,12 +59,9 @@ class Servo:
         self.tracks = []
         self._ink = PRRParams(pattern_val_max=params.ink_value_max)
 
-    def reset(self, n=None, env_ids=None):
-        """Forget everything (n envs), or only the envs in env_ids."""
-        if n is not None:
-            self.tracks = [_Track() for _ in range(int(n))]
-        for i in (env_ids if env_ids is not None else []):
-            self.tracks[int(i)] = _Track()
+    def reset(self, n):
+        """Forget everything; n envs start episodes."""
+        self.tracks = [_Track() for _ in range(int(n))]
 
     def act(self, obs, info=None):
         obs = np.asarray(obs)
