@@ -23,7 +23,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _common import parser, report  # noqa: E402
 
 from rlp_policy_pkg.config import recipe  # noqa: E402
-from rlp_policy_pkg.train import Trainer  # noqa: E402
+from rlp_policy_pkg.trainer import Trainer  # noqa: E402
 
 
 def split(frames, wall, env, infer, update):

@@ -36,15 +36,6 @@ def _per_env_final(info, key, n):
     return out
 
 
-def _final_state(info, n):
-    if 'final_state' in info:
-        return _per_env_final(info, 'final_state', n)
-    final_info = info.get('final_info')
-    if isinstance(final_info, dict) and 'state' in final_info:
-        return list(final_info['state'])
-    return [None] * n
-
-
 def aux_targets(info, n):
     """(n, 4) float32: laser and next pattern pixel (x, y) scaled to [-1, 1], NaN where unknown."""
     parts = [np.asarray(info.get(key, np.full((n, 2), np.nan)), np.float64).reshape(n, 2)
@@ -155,7 +146,7 @@ class RolloutCollector:
         continuing their pre-reset state."""
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)
-        state_list = _final_state(info, self.n)
+        state_list = _per_env_final(info, 'final_state', self.n)
         out_q, out_v = torch.zeros(self.n, device=self.device), torch.zeros(self.n, device=self.device)
         ok = [i for i in idx if obs_list[i] is not None and state_list[i] is not None]
         if not ok:
