@@ -2,7 +2,7 @@
 
     python results/heldout_curve.py RUN_DIR [RUN_DIR ...] --out results/training/figures_ppo/heldout.png
 
-Each RUN_DIR/snapshots/*.pt (copies of checkpoint.pt kept along a run) is evaluated with the
+Each RUN_DIR/snapshots/*.pt (`train --keep-every FRAMES` keeps them) is evaluated with the
 evaluation CLI (mean actions, tau = 1, `--episodes` per pattern, scene seeds from --seed: a
 stream the training envs do not draw from) on the learned and the unlearned patterns. The
 numbers go to RUN_DIR/heldout.csv, one row a snapshot; a snapshot already in it is not

@@ -239,14 +239,29 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '96', '--c2', '0', '--actor-lr', '3e-4',
                        '--init-log-std', '-1', '--value-norm', '--critic', 'v', '--reward', 'pr',
-                       '--baseline', 'taken_action']) == 0
+                       '--baseline', 'taken_action', '--aux-coef', '0.5']) == 0
     ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
     cfg = ckpt['config']
     assert (cfg.c2, cfg.actor_lr, cfg.init_log_std, cfg.value_norm, cfg.critic) == (0.0, 3e-4, -1.0, True, 'v')
-    assert (cfg.reward, cfg.baseline) == ('pr', 'taken_action')
+    assert (cfg.reward, cfg.baseline, cfg.aux_coef) == ('pr', 'taken_action', 0.5)
+    checkpoint.load_actor(out / 'policy.pt')              # the aux head is not part of the actor
     # the reward's terms reach the SPR env the trainer builds
     from rlp_policy_pkg.curricula import Curriculum
     from rlp_policy_pkg.trainer import make_env
     env = make_env('spr', cfg, 1, Curriculum(cfg.curriculum, cfg.total_frames))
     params = env.reward_fn.params
     assert (params.w_p, params.w_c, params.w_m) == (1.0, 0.0, 0.0)
+
+
+def test_keep_every_keeps_one_actor_per_frame_bucket(tmp_path):
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out), '--frames', '480', '--ckpt-every', '1',
+                       '--keep-every', '192']) == 0
+    kept = sorted(os.listdir(out / 'snapshots'))
+    # checkpoints at 96, 192, ..., 480 frames: the first of each 192-frame bucket is kept
+    assert kept == ['policy_192.pt', 'policy_384.pt', 'policy_96.pt']
+    for name in kept:
+        policy = checkpoint.load(out / 'snapshots' / name, kind='policy')
+        assert policy['counters']['frames'] == int(name[len('policy_'):-3])
+    assert main(TOY + ['--out', str(tmp_path / 'bad'), '--frames', '96', '--keep-every', '-1']) == 2
+    assert not (tmp_path / 'bad').exists()

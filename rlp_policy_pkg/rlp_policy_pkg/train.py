@@ -65,6 +65,8 @@ def build_parser():
     p.add_argument('--seq-len', type=int, help='training sequence length (default 32)')
     p.add_argument('--epochs', type=int, help='PPO epochs (default 5)')
     p.add_argument('--ckpt-every', type=int, help='iterations between checkpoints (default 10)')
+    p.add_argument('--keep-every', type=int, default=0, metavar='FRAMES',
+                   help="also keep the actor every FRAMES frames in OUT/snapshots/ (default 0: don't)")
     p.add_argument('--max-steps', type=int, help='frames an episode (default 256)')
     p.add_argument('--value-norm', action=argparse.BooleanOptionalAction,
                    help='critic targets in running-statistics units (PopArt; default off)')
@@ -152,6 +154,8 @@ def main(argv=None):
         if cfg.total_frames < cfg.rollout_frames:
             raise ValueError(f'--frames {cfg.total_frames} is less than one rollout '
                              f'({cfg.rollout_frames} frames): nothing would be trained')
+        if args.keep_every < 0:
+            raise ValueError(f'--keep-every must be >= 0 frames, got {args.keep_every}')
         patterns = parse_list(args.patterns) if args.patterns else None
         device = cli.resolve_device(args.device, local_rank)
     except ValueError as exc:
@@ -201,7 +205,7 @@ def main(argv=None):
                            'device': str(device), 'recipe': args.recipe}, f, indent=2)
             log = RunLog(out, trainer.iteration if resume_path else None,
                          tensorboard=not args.no_tensorboard)
-        code = run(trainer, out, log, args.quiet)
+        code = run(trainer, out, log, args.quiet, keep_every=args.keep_every)
     except ckpt_io.CheckpointError as exc:
         return fail(str(exc))
     finally:

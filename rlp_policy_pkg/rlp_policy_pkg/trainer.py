@@ -216,11 +216,19 @@ class Trainer:
 
 
 
-def run(trainer, out, log, quiet=False):
+def run(trainer, out, log, quiet=False, keep_every=0):
     """Train until cfg.total_frames or a stop; checkpoints to OUT/checkpoint.pt, policy.pt at
-    the end, metrics into `log` (a run_log.RunLog, root only). -> exit code 0."""
+    the end, metrics into `log` (a run_log.RunLog, root only). With keep_every > 0 the actor of
+    the first checkpoint past each multiple of keep_every frames is also kept, as
+    OUT/snapshots/policy_<frames>.pt (learning curves measured afterwards). -> exit code 0."""
     comm, cfg = trainer.comm, trainer.cfg
     path = os.path.join(out, 'checkpoint.pt')
+
+    def save():
+        trainer.save(path)
+        if comm.is_root and keep_every > 0:
+            keep_snapshot(path, out, trainer.frames, keep_every)
+
     bar = None
     if comm.is_root and not quiet and sys.stderr.isatty():
         from tqdm import tqdm
@@ -242,12 +250,12 @@ def run(trainer, out, log, quiet=False):
                 elif not quiet:
                     print(summary_line(metrics), flush=True)
             if trainer.iteration % cfg.ckpt_every == 0:
-                trainer.save(path)
+                save()
             if trainer.should_stop():
-                trainer.save(path)
+                save()
                 _say(comm, bar, f'stopped: checkpoint at iteration {trainer.iteration} in {path}')
                 return 0
-        trainer.save(path)
+        save()
         if comm.is_root:
             ckpt_io.export_policy(path, os.path.join(out, 'policy.pt'))
             _say(comm, bar, f'done: {trainer.frames} frames, checkpoint {path}, '
@@ -256,6 +264,17 @@ def run(trainer, out, log, quiet=False):
     finally:
         if bar is not None:
             bar.close()
+
+
+def keep_snapshot(path, out, frames, every):
+    """Exports the checkpoint's actor to OUT/snapshots/ unless one of this frame bucket is kept."""
+    folder = os.path.join(out, 'snapshots')
+    os.makedirs(folder, exist_ok=True)
+    bucket = frames // every
+    kept = [int(n[len('policy_'):-3]) // every for n in os.listdir(folder)
+            if n.startswith('policy_') and n.endswith('.pt') and n[len('policy_'):-3].isdigit()]
+    if bucket not in kept:
+        ckpt_io.export_policy(path, os.path.join(folder, f'policy_{frames}.pt'))
 
 
 def _say(comm, bar, msg):
