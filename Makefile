@@ -23,7 +23,7 @@ CLI_SUBSET := ros2_ws/pypi_ros2cli
 # workspace runs config/localhost_dds.sh (appended to install/setup.* after each build).
 DDS_HOOK := RLP_DDS_PROFILE='$(CURDIR)/config/fastdds_localhost.xml'; . '$(CURDIR)/config/localhost_dds.sh'
 
-PKGS := rlp_sim_pkg rlp_perception_pkg rlp_policy_pkg rlp_driver_pkg
+PKGS := rlp_description rlp_sim_pkg rlp_perception_pkg rlp_policy_pkg rlp_driver_pkg
 PKG_META := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg)
 
 DEPS_STAMP := $(VENV)/.deps-stamp-$(if $(SYSTEM_ROS),system-ros,pypi-ros)

@@ -32,7 +32,8 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Bool  # noqa: E402
 
 from rlp_driver_pkg import protocol as P  # noqa: E402
-from rlp_driver_pkg.driver_node import UP, DriverNode  # noqa: E402
+from rlp_driver_pkg.board_link import UP  # noqa: E402
+from rlp_driver_pkg.driver_node import DriverNode  # noqa: E402
 from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
 from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
 
@@ -108,11 +109,11 @@ def main():
                 FaultyLine(board.pty, drop=0.01, flip=0.01, seed=5) as line:
             bench = Bench(context, board, line)
             try:
-                bench.spin_until(lambda: bench.driver.state == UP, 10.0, positions=None, laser=None)
+                bench.spin_until(lambda: bench.driver.board.state == UP, 10.0, positions=None, laser=None)
                 for case in CASES:
                     results[case] = [bench.trial(case) for _ in range(trials)]
                     print(f'{case}: {trials} trials, max {max(results[case]) * 1e3:.1f} ms', flush=True)
-                gate = bench.driver.gate
+                gate = bench.driver.board.gate
                 extra = {'laser_resends': gate.resends, 'host_watchdog_trips': gate.trips,
                          'mismatch_faults': gate.mismatch_faults,
                          'frames_dropped_on_purpose': line.frames_dropped,

@@ -11,8 +11,6 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        # the project's loopback-only Fast DDS profile, the launch file's default
-        ('share/' + package_name + '/config', ['config/fastdds_localhost.xml']),
         ('share/' + package_name, ['package.xml', 'PROTOCOL.md']),
     ],
     include_package_data=True,

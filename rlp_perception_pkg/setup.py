@@ -19,7 +19,6 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'listener = rlp_perception_pkg.listener:main',
             'perception_node = rlp_perception_pkg.perception_node:main',
         ],
     },

@@ -20,7 +20,6 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'relay = rlp_policy_pkg.relay:main',
             'evaluate = rlp_policy_pkg.evaluate:main',
             'policy_node = rlp_policy_pkg.policy_node:main',
             'train = rlp_policy_pkg.train:main',

@@ -11,13 +11,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-        # the project's loopback-only Fast DDS profile, the launch file's default
-        ('share/' + package_name + '/config', ['config/fastdds_localhost.xml']),
         ('share/' + package_name, ['package.xml']),
     ],
     include_package_data=True,
-    # the URDF ships inside the Python package; code finds it with importlib.resources
-    package_data={package_name: ['data/*.urdf']},
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='RLP tracer maintainers',
@@ -26,7 +22,6 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'talker = rlp_sim_pkg.talker:main',
             'patterns = rlp_sim_pkg.patterns_cli:main',
             'sim_node = rlp_sim_pkg.sim_node:main',
         ],

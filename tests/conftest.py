@@ -23,9 +23,10 @@ if 'ROS_DOMAIN_ID' not in os.environ:
 os.environ.setdefault('ROS_PYTHON_CHECK_FIELDS', '1')
 
 # Fixtures every test module may use: an isolated rclpy Context, a SingleThreadedExecutor on
-# it, and `ros2_process` (a `ros2 ...` subprocess that is always stopped afterwards).
+# it, `ros2_process` (a `ros2 ...` subprocess that is always stopped afterwards) and
+# `chatter_env` (an environment with a talker and a listener to run).
 from rclpy_helpers import context, executor  # noqa: E402,F401
-from test_cli_support import ros2_process  # noqa: E402,F401
+from test_cli_support import chatter_env, ros2_process  # noqa: E402,F401
 
 
 @pytest.fixture

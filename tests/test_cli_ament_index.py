@@ -62,7 +62,7 @@ def test_the_built_workspace_is_found_after_sourcing_setup_bash():
     share = get_package_share_directory('rlp_sim_pkg')
     assert os.path.isfile(os.path.join(share, 'package.xml'))
     packages = get_packages_with_prefixes()
-    for name in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg', 'rlp_driver_pkg'):
+    for name in ('rlp_description', 'rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg', 'rlp_driver_pkg'):
         assert name in packages
     prefix = get_package_prefix('rlp_sim_pkg')
-    assert os.access(os.path.join(prefix, 'lib', 'rlp_sim_pkg', 'talker'), os.X_OK)
+    assert os.access(os.path.join(prefix, 'lib', 'rlp_sim_pkg', 'sim_node'), os.X_OK)

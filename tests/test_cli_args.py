@@ -62,7 +62,7 @@ def test_pkg_prefix_list_and_executables(tmp_path):
     assert result.stdout == 'fake_pkg tool\n'
     result = run_ros2('pkg', 'executables', '--full-path', 'fake_pkg', env=env)
     assert result.stdout == f'{tmp_path}/lib/fake_pkg/tool\n'
-    assert 'rlp_sim_pkg talker' in run_ros2('pkg', 'executables').stdout.splitlines()
+    assert 'rlp_sim_pkg sim_node' in run_ros2('pkg', 'executables').stdout.splitlines()
 
 
 def test_launch_lookup_errors(tmp_path):

@@ -97,9 +97,9 @@ def test_topic_list_and_info_show_a_test_publisher(executor, test_node):
         1, "Unknown topic '/no_such_topic_here'")
 
 
-def test_node_list_shows_a_talker_started_with_ros2_run(ros2_process):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker', '--ros-args', '-r',
-                          '__node:=cli_listed_talker')
+def test_node_list_shows_a_talker_started_with_ros2_run(ros2_process, chatter_env):
+    talker = ros2_process('run', 'chatter', 'talker', '--ros-args', '-r',
+                          '__node:=cli_listed_talker', env=chatter_env)
     talker.wait_for_line('Publishing')
     deadline = time.monotonic() + 20
     while True:
@@ -143,9 +143,9 @@ def test_topic_pub_rejects_values_that_are_not_a_mapping():
     assert (result.returncode, result.stderr.strip()) == (1, 'The passed message type is invalid')
 
 
-def test_topic_hz_reports_the_talker_rate(ros2_process):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker', '--ros-args', '-p', 'rate:=10.0',
-                          '-r', '__node:=hz_talker')
+def test_topic_hz_reports_the_talker_rate(ros2_process, chatter_env):
+    talker = ros2_process('run', 'chatter', 'talker', '--ros-args', '-p', 'rate:=10.0',
+                          '-r', '__node:=hz_talker', env=chatter_env)
     talker.wait_for_line('Publishing')
     hz = ros2_process('topic', 'hz', '/chatter')
     rate_line = hz.wait_for_line(r'^average rate: ', timeout=20)

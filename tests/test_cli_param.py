@@ -2,9 +2,9 @@
 from test_cli_support import run_ros2
 
 
-def test_param_list_get_and_set_on_a_running_node(ros2_process):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker', '--ros-args',
-                          '-r', '__node:=param_talker', '-p', 'rate:=2.0')
+def test_param_list_get_and_set_on_a_running_node(ros2_process, chatter_env):
+    talker = ros2_process('run', 'chatter', 'talker', '--ros-args',
+                          '-r', '__node:=param_talker', '-p', 'rate:=2.0', env=chatter_env)
     talker.wait_for_line('Publishing')
 
     listed = run_ros2('param', 'list', '/param_talker')

@@ -10,20 +10,21 @@ from test_cli_support import (
     make_fake_package, prefix_env, python_script, run_ros2, wait_gone)
 
 
-def test_talker_started_with_ros2_run_is_heard(executor, ros2_process):
+def test_talker_started_with_ros2_run_is_heard(executor, ros2_process, chatter_env):
     heard = []
     node = Node('run_test_listener', context=executor.context)
     node.create_subscription(String, '/chatter', lambda m: heard.append(m.data), 10)
     executor.add_node(node)
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker', '--ros-args', '-p', 'rate:=20.0')
+    talker = ros2_process('run', 'chatter', 'talker', '--ros-args', '-p', 'rate:=20.0', env=chatter_env)
     spin_until(executor, lambda: len(heard) >= 3, timeout=20)
     assert all(text.startswith('Hello World: ') for text in heard)
     talker.wait_for_line(r'\[talker\]: Publishing: "Hello World: \d+"')
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_to_ros2_run_stops_the_node_cleanly_and_leaves_no_process(ros2_process, signum):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker')
+def test_a_signal_to_ros2_run_stops_the_node_cleanly_and_leaves_no_process(ros2_process, chatter_env,
+                                                                          signum):
+    talker = ros2_process('run', 'chatter', 'talker', env=chatter_env)
     talker.wait_for_line('Publishing')
     children = talker.descendants()
     assert children, 'ros2 run should have started the talker as a child'
@@ -57,8 +58,8 @@ def test_a_child_killed_by_a_signal_is_reported(tmp_path):
     assert result.stdout.strip() == '[ros2run] Terminated'
 
 
-def test_the_node_does_not_outlive_a_killed_ros2_run(ros2_process):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker')
+def test_the_node_does_not_outlive_a_killed_ros2_run(ros2_process, chatter_env):
+    talker = ros2_process('run', 'chatter', 'talker', env=chatter_env)
     talker.wait_for_line('Publishing')
     children = talker.descendants()
     talker.popen.kill()

@@ -171,4 +171,19 @@ def python_script(body):
     return f'#!{sys.executable}\n' + textwrap.dedent(body)
 
 
+@pytest.fixture(scope='session')
+def chatter_env(tmp_path_factory):
+    """An environment with package `chatter` installed: executables talker and listener
+    (chatter_nodes.py), the ros2 command's tests' stand-ins for a user's nodes."""
+    prefix = tmp_path_factory.mktemp('chatter_prefix')
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'chatter_nodes.py')
+    make_fake_package(prefix, 'chatter', executables={
+        name: python_script(f'''
+            import runpy, sys
+            sys.argv = [{script!r}, {name!r}, *sys.argv[1:]]
+            runpy.run_path({script!r}, run_name='__main__')
+            ''') for name in ('talker', 'listener')})
+    return prefix_env(prefix)
+
+
 SIGINT = signal.SIGINT

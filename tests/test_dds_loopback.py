@@ -21,8 +21,8 @@ def bound_addresses(process):
             for c in process.net_connections(kind=kind) if c.laddr]
 
 
-def test_a_running_node_binds_loopback_addresses_only(ros2_process):
-    talker = ros2_process('run', 'rlp_sim_pkg', 'talker')
+def test_a_running_node_binds_loopback_addresses_only(ros2_process, chatter_env):
+    talker = ros2_process('run', 'chatter', 'talker', env=chatter_env)
     talker.wait_for_line('Publishing')
     (node,) = talker.descendants()
     addresses = bound_addresses(node)

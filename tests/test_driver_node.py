@@ -27,7 +27,9 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))
 
 from rlp_driver_pkg import protocol as P  # noqa: E402
-from rlp_driver_pkg.driver_node import DOWN, EPISODE_QOS, UP, DriverNode  # noqa: E402
+from rlp_description.qos import EPISODE_QOS  # noqa: E402
+from rlp_driver_pkg.board_link import DOWN, UP  # noqa: E402
+from rlp_driver_pkg.driver_node import DriverNode  # noqa: E402
 from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
 from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
 
@@ -93,7 +95,7 @@ def near(values, target, tol=2e-3):
 
 
 def wait_linked(probe, driver):
-    spin_until(probe.executor, lambda: driver.state == UP and probe.cmd_pub.get_subscription_count() > 0
+    spin_until(probe.executor, lambda: driver.board.state == UP and probe.cmd_pub.get_subscription_count() > 0
                and probe.laser_pub.get_subscription_count() > 0, timeout=10.0)
 
 
@@ -106,7 +108,7 @@ def test_commands_move_the_emulated_joints(context, executor, board):
     last = probe.joint_states[-1]
     assert list(last.name) == NAMES and len(last.velocity) == 2
     assert last.header.stamp.sec > 0
-    assert driver.telemetry.laser
+    assert driver.board.telemetry.laser
 
 
 def test_diagnostics_report_link_versions_and_counters(context, executor, board):
@@ -140,13 +142,13 @@ def test_bad_commands_rejected_or_clamped_and_the_node_keeps_running(context, ex
     for bad in ([math.nan, 0.0], [0.0, math.inf]):
         probe.command(bad)
     probe.command([0.0], names=['pan_joint'])                  # missing tilt_joint
-    spin_until(executor, lambda: driver.counts['rejected_commands'] == 3, timeout=3.0)
+    spin_until(executor, lambda: driver.board.counts['rejected_commands'] == 3, timeout=3.0)
     assert near(probe.joint_states[-1].position, [0.1, 0.1])   # nothing moved
     # Out of range: clamped to the limits (pan +90 deg, tilt -60 deg), not refused.
     probe.spin_commanding(
         lambda: near(probe.joint_states[-1].position, [math.pi / 2, -math.pi / 3]), 5.0, [9.0, -9.0])
-    assert driver.counts['clamped_commands'] > 0
-    assert driver.telemetry.rejected == 0                      # nothing bad reached the board
+    assert driver.board.counts['clamped_commands'] > 0
+    assert driver.board.telemetry.rejected == 0                      # nothing bad reached the board
 
 
 @pytest.fixture()
@@ -158,7 +160,7 @@ def watched_board():
 
 
 def light_up(probe, driver, board):
-    probe.spin_commanding(lambda: board.laser and driver.telemetry is not None and driver.telemetry.laser,
+    probe.spin_commanding(lambda: board.laser and driver.board.telemetry is not None and driver.board.telemetry.laser,
                           5.0, [0.0, 0.0], laser=True)
 
 
@@ -177,7 +179,7 @@ def test_laser_goes_off_after_commands_stop_though_laser_true_goes_on(context, e
     probe.spin_commanding(lambda: not watched_board.laser, 2.0, None, laser=True)
     off_at = watched_board.laser_events[-1][0]
     assert 0.2 <= off_at - stopped < 2.0, off_at - stopped
-    assert driver.gate.trips == 1
+    assert driver.board.gate.trips == 1
 
 
 def test_laser_topic_alone_or_with_nan_commands_never_lights_the_board(context, executor, watched_board):
@@ -189,12 +191,12 @@ def test_laser_topic_alone_or_with_nan_commands_never_lights_the_board(context, 
     probe.node.create_subscription(Bool, '/rlp/laser', requests.append, 50)
     probe.spin_commanding(lambda: len(requests) >= 20, 5.0, None, laser=True)
     # Then with NaN and inf joint commands, all rejected.
-    probe.spin_commanding(lambda: driver.counts['rejected_commands'] >= 20, 5.0, [math.nan, 0.0], laser=True)
-    probe.spin_commanding(lambda: driver.counts['rejected_commands'] >= 40, 5.0, [0.0, math.inf], laser=True)
+    probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 20, 5.0, [math.nan, 0.0], laser=True)
+    probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 40, 5.0, [0.0, math.inf], laser=True)
     seen = len(probe.joint_states)
     spin_until(executor, lambda: len(probe.joint_states) > seen + 2)      # telemetry after all that
-    assert watched_board.laser_events == [] and not driver.telemetry.laser
-    assert driver.telemetry.rejected == 0             # nothing bad, no LASER on, reached the board
+    assert watched_board.laser_events == [] and not driver.board.telemetry.laser
+    assert driver.board.telemetry.rejected == 0             # nothing bad, no LASER on, reached the board
 
     def diagnostics_laser():
         values = {kv.key: kv.value for kv in probe.diagnostics[-1].status[0].values} if probe.diagnostics else {}
@@ -211,10 +213,10 @@ def test_a_nan_command_mid_episode_switches_the_board_laser_off_at_once(context,
     wait_linked(probe, driver)
     light_up(probe, driver, watched_board)
     # The first NaN command: its callback has sent LASER off before it returns.
-    probe.spin_commanding(lambda: driver.counts['rejected_commands'] >= 1, 5.0, [math.nan, 0.0], laser=True)
-    assert driver.gate.sent is False and not driver.gate.wanted(time.monotonic())
+    probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 1, 5.0, [math.nan, 0.0], laser=True)
+    assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
     probe.spin_commanding(lambda: not watched_board.laser, 5.0, [math.nan, 0.0], laser=True)
-    assert driver.gate.trips == 0              # off because of the bad command, not a watchdog
+    assert driver.board.gate.trips == 0              # off because of the bad command, not a watchdog
 
 
 def test_nan_telemetry_is_dropped_and_counted(context, executor):
@@ -223,7 +225,7 @@ def test_nan_telemetry_is_dropped_and_counted(context, executor):
     try:
         probe = Probe(context, executor)
         driver = start_driver(context, executor, board.port)
-        spin_until(executor, lambda: driver.counts['bad_telemetry'] >= 5, timeout=10.0)
+        spin_until(executor, lambda: driver.board.counts['bad_telemetry'] >= 5, timeout=10.0)
         board.positions = [0.1, 0.2]
         spin_until(executor, lambda: probe.joint_states, timeout=5.0)
         assert all(all(math.isfinite(v) for v in m.position) for m in probe.joint_states)
@@ -237,10 +239,10 @@ def test_unplug_and_replug_reconnects_with_the_laser_off(context, executor, boar
     probe = Probe(context, executor)
     driver = start_driver(context, executor, board.port)
     wait_linked(probe, driver)
-    probe.spin_commanding(lambda: driver.telemetry is not None and driver.telemetry.laser, 5.0,
+    probe.spin_commanding(lambda: driver.board.telemetry is not None and driver.board.telemetry.laser, 5.0,
                           [0.2, 0.0], laser=True)
     board.kill()                                               # unplugged
-    probe.spin_commanding(lambda: driver.state == DOWN, 3.0, [0.2, 0.0], laser=True)
+    probe.spin_commanding(lambda: driver.board.state == DOWN, 3.0, [0.2, 0.0], laser=True)
     # It keeps running and retrying, and says so on /diagnostics.
     def reported_down():
         for array in probe.diagnostics:
@@ -250,20 +252,20 @@ def test_unplug_and_replug_reconnects_with_the_laser_off(context, executor, boar
                 return status
         return None
     spin_until(executor, reported_down, timeout=3.0)
-    assert driver.state == DOWN and reported_down().message.startswith('link down: ')
+    assert driver.board.state == DOWN and reported_down().message.startswith('link down: ')
 
     replugged = BoardEmulator(link=board.link).start()
     try:
-        probe.spin_commanding(lambda: driver.state == UP and driver.telemetry is not None, 5.0, [0.2, 0.0])
-        assert driver.counts['reconnects'] == 2
+        probe.spin_commanding(lambda: driver.board.state == UP and driver.board.telemetry is not None, 5.0, [0.2, 0.0])
+        assert driver.board.counts['reconnects'] == 2
         # Joint commands alone keep the laser off after the reconnect...
         seen = []
         deadline = time.monotonic() + 0.5
-        probe.spin_commanding(lambda: seen.append(driver.telemetry.laser) or time.monotonic() > deadline,
+        probe.spin_commanding(lambda: seen.append(driver.board.telemetry.laser) or time.monotonic() > deadline,
                               2.0, [0.2, 0.0])
         assert not any(seen)
         # ...until a fresh laser command arrives.
-        probe.spin_commanding(lambda: driver.telemetry.laser, 3.0, [0.2, 0.0], laser=True)
+        probe.spin_commanding(lambda: driver.board.telemetry.laser, 3.0, [0.2, 0.0], laser=True)
         assert near(probe.joint_states[-1].position, [0.2, 0.0], tol=1e-2)
     finally:
         replugged.stop()
@@ -275,12 +277,12 @@ def test_faulty_line_keeps_commands_flowing_and_counters_rising(context, executo
         driver = start_driver(context, executor, line.port, handshake_timeout_s=0.6)
         wait_linked(probe, driver)
         probe.spin_commanding(
-            lambda: (len(probe.joint_states) > 30 and driver.telemetry is not None and driver.telemetry.seq_gaps > 0
-                     and driver.link.decoder.crc_errors + driver.link.decoder.framing_errors > 5
+            lambda: (len(probe.joint_states) > 30 and driver.board.telemetry is not None and driver.board.telemetry.seq_gaps > 0
+                     and driver.board.link.decoder.crc_errors + driver.board.link.decoder.framing_errors > 5
                      and probe.joint_states and near(probe.joint_states[-1].position, [-0.3, 0.2], tol=1e-2)),
             10.0, [-0.3, 0.2], laser=True)
         assert line.dropped and line.flipped
-        t = driver.telemetry
+        t = driver.board.telemetry
         assert t.crc_errors + t.framing_errors > 0
 
 
@@ -300,7 +302,7 @@ def test_a_lost_laser_off_is_resent_until_the_board_agrees(context, executor, wa
             probe.laser(False)
             probe.spin_commanding(lambda: not watched_board.laser, 10.0, [0.0, 0.0])
         assert line.frames_dropped == 6                  # every first LASER off was lost
-        assert driver.gate.resends >= 6 and driver.gate.trips == 0   # resent, not timed out
+        assert driver.board.gate.resends >= 6 and driver.board.gate.trips == 0   # resent, not timed out
 
 
 class ScriptedBoard:
@@ -360,14 +362,14 @@ def test_a_board_laser_stuck_on_is_an_error_and_joint_targets_are_withheld(conte
         def error_reported():
             return any(a.status[0].level == a.status[0].ERROR and 'laser fault' in a.status[0].message
                        for a in probe.diagnostics)
-        probe.spin_commanding(lambda: error_reported() and driver.counts['withheld_commands'] >= 3,
+        probe.spin_commanding(lambda: error_reported() and driver.board.counts['withheld_commands'] >= 3,
                               10.0, [0.1, 0.1], laser=False)
-        assert driver.gate.holding and driver.gate.mismatch_faults == 1 and driver.gate.resends >= 5
+        assert driver.board.gate.holding and driver.board.gate.mismatch_faults == 1 and driver.board.gate.resends >= 5
         sent = len(board.received)
-        probe.spin_commanding(lambda: driver.counts['withheld_commands'] >= 8, 5.0, [0.1, 0.1], laser=False)
+        probe.spin_commanding(lambda: driver.board.counts['withheld_commands'] >= 8, 5.0, [0.1, 0.1], laser=False)
         assert not any(isinstance(m, P.JointTargets) for m in board.received[sent:])
         board.laser = False                 # the board's watchdog acted: targets flow again
-        probe.spin_commanding(lambda: not driver.gate.holding, 5.0, [0.1, 0.1], laser=False)
+        probe.spin_commanding(lambda: not driver.board.gate.holding, 5.0, [0.1, 0.1], laser=False)
         sent = len(board.received)
         probe.spin_commanding(lambda: any(isinstance(m, P.JointTargets) for m in board.received[sent:]),
                               5.0, [0.1, 0.1], laser=False)
@@ -381,8 +383,8 @@ def test_version_mismatch_is_a_clear_error(context, executor, capfd):
     board = ScriptedBoard(version=2)
     try:
         driver = start_driver(context, executor, board.port)
-        spin_until(executor, lambda: driver.status == 'version mismatch', timeout=5.0)
-        assert driver.state == DOWN and driver.hello is None
+        spin_until(executor, lambda: driver.board.status == 'version mismatch', timeout=5.0)
+        assert driver.board.state == DOWN and driver.board.hello is None
         err = capfd.readouterr().err
         assert 'protocol version mismatch: the board on' in err and 'speaks version 2' in err
     finally:
@@ -393,8 +395,8 @@ def test_version_mismatch_is_a_clear_error(context, executor, capfd):
 
 def test_a_missing_port_is_retried_not_fatal(context, executor, tmp_path):
     driver = start_driver(context, executor, tmp_path / 'no_such_tty')
-    spin_until(executor, lambda: driver.counts['open_failures'] >= 2, timeout=10.0)   # retried
-    assert driver.state == DOWN and 'cannot open' in driver.status
+    spin_until(executor, lambda: driver.board.counts['open_failures'] >= 2, timeout=10.0)   # retried
+    assert driver.board.state == DOWN and 'cannot open' in driver.board.status
 
 
 def test_start_publishes_the_episode_number_and_stamp(context, executor, board):

@@ -9,21 +9,16 @@ import signal
 
 import pytest
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import Bool, Float32, Header
 from std_srvs.srv import Trigger
 
 from rclpy_helpers import spin_until
+from rlp_description.qos import EPISODE_QOS
+from rlp_description.stamps import stamp_ns as ns
 from test_cli_support import wait_gone
 
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FRAMES = 256
-
-
-def ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class Observer:

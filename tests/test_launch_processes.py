@@ -32,13 +32,13 @@ def wait_for_children(proc, count, timeout=20.0):
         time.sleep(0.05)  # polling the process table, bounded by the deadline above
 
 
-def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_process):
+def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_process, chatter_env):
     topic = f'/launch_chatter_{uuid.uuid4().hex[:8]}'
     arrivals = []
     node = Node('launch_test_listener', context=executor.context)
     node.create_subscription(String, topic, lambda m: arrivals.append(time.monotonic()), 10)
     executor.add_node(node)
-    launch = ros2_process('launch', TWO_NODES, 'rate:=10.0', f'topic:={topic}')
+    launch = ros2_process('launch', TWO_NODES, 'rate:=10.0', f'topic:={topic}', env=chatter_env)
     launch.wait_for_line(r'^\[INFO\] \[launch\]: All log files can be found below ')
     launch.wait_for_line(rf'^\[INFO\] \[launch.user\]: talker rate: 10.0 Hz on {topic}$')
     launch.wait_for_line(r'^\[INFO\] \[talker-1\]: process started with pid \[\d+\]$')
@@ -62,8 +62,8 @@ def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_p
     assert '[INFO] [listener-2]: process has finished cleanly' in output
 
 
-def test_sigterm_to_launch_also_stops_every_process(ros2_process):
-    launch = ros2_process('launch', TWO_NODES)
+def test_sigterm_to_launch_also_stops_every_process(ros2_process, chatter_env):
+    launch = ros2_process('launch', TWO_NODES, env=chatter_env)
     children = wait_for_children(launch, 2)
     launch.wait_for_line(r'\[listener-2\].*I heard')
     launch.send_signal(signal.SIGTERM)
@@ -88,8 +88,8 @@ def test_processes_ignoring_sigint_are_escalated_to_sigterm_then_sigkill(ros2_pr
     assert 'escalating' not in ''.join(line for line in launch.lines if 'sleep-3' in line)
 
 
-def test_children_do_not_outlive_a_killed_launch(ros2_process):
-    launch = ros2_process('launch', TWO_NODES)
+def test_children_do_not_outlive_a_killed_launch(ros2_process, chatter_env):
+    launch = ros2_process('launch', TWO_NODES, env=chatter_env)
     children = wait_for_children(launch, 2)
     launch.wait_for_line(r'\[talker-1\].*Publishing')
     launch.popen.kill()

@@ -25,23 +25,15 @@ from rclpy_helpers import spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_perception_pkg'))
 
-from rlp_perception_pkg import image_msgs, synthetic  # noqa: E402
+from rlp_description import image_msgs  # noqa: E402
+from rlp_description.qos import EPISODE_QOS  # noqa: E402
+from rlp_perception_pkg import synthetic  # noqa: E402
 from rlp_perception_pkg.metrics import remaining_ratio  # noqa: E402
-from rlp_perception_pkg.perception_node import EPISODE_QOS, PerceptionNode  # noqa: E402
+from rlp_perception_pkg.perception_node import PerceptionNode  # noqa: E402
 from rlp_perception_pkg.prr import PRR  # noqa: E402
 from rlp_perception_pkg.reward import SPRReward  # noqa: E402
 
 START = (-0.15, 0.15)
-
-
-class Recorder:
-    """Stands in for the node's logger: keeps the warnings."""
-
-    def __init__(self):
-        self.lines = []
-
-    def warning(self, message):
-        self.lines.append(message)
 
 
 class Rig:
@@ -50,7 +42,6 @@ class Rig:
     def __init__(self, context, executor, **params):
         overrides = [Parameter(k, value=v) for k, v in {'log_period_s': 3600.0, **params}.items()]
         self.node = PerceptionNode(context=context, parameter_overrides=overrides)
-        self.node.log.logger = self.log = Recorder()
         self.peer = Node('perception_test_peer', context=context)
         self.executor = executor
         executor.add_node(self.node)
@@ -96,7 +87,7 @@ class Rig:
         sec = self.stamp + 1 if stamp is None else stamp
         self.episode.publish(Header(stamp=Time(sec=sec, nanosec=7),
                                     frame_id=str(self.episode_count)))
-        spin_until(self.executor, lambda: self.node.episode_id == str(self.episode_count))
+        spin_until(self.executor, lambda: self.node.episode.episode_id == str(self.episode_count))
 
 
 def _key(stamp):
@@ -212,11 +203,17 @@ def bad_images(frame):
     }
 
 
+def dropped_lines(capfd):
+    """The node's warnings about dropped frames (rclpy logs them to stderr)."""
+    return [line for line in capfd.readouterr().err.splitlines()
+            if 'dropped a /camera/image_raw frame' in line]
+
+
 @pytest.mark.parametrize('reason, words', [('encoding', "unsupported encoding 'mono8'"),
                                            ('data', 'shorter than step x height'),
                                            ('size', 'zero size'),
                                            ('step', 'smaller than width x channels')])
-def test_bad_input_is_dropped_and_logged_once(context, executor, scene, reason, words):
+def test_bad_input_is_dropped_and_logged_once(context, executor, scene, capfd, reason, words):
     rig = Rig(context, executor)
     rig.send(rgb8(scene.render(dot_uv=START)))
     bad = [rig.send(bad_images(scene.render())[reason], wait=False) for _ in range(3)]
@@ -224,17 +221,18 @@ def test_bad_input_is_dropped_and_logged_once(context, executor, scene, reason, 
     spin_until(executor, lambda: key in rig.got['reward'])
     assert all(k not in rig.got['image'] and k not in rig.got['pixel'] for k in bad)
     assert rig.node.dropped == {reason: 3}
-    assert len(rig.log.lines) == 1 and words in rig.log.lines[0]
+    lines = dropped_lines(capfd)
+    assert len(lines) == 1 and words in lines[0]
     assert rig.got['pixel'][key].point.z > 0
 
 
-def test_log_repeats_after_the_period_with_a_count(context, executor, scene):
+def test_log_repeats_after_the_period(context, executor, scene, capfd):
     rig = Rig(context, executor, log_period_s=0.0)
     rig.send(rgb8(scene.render(dot_uv=START)))
     for _ in range(2):
         rig.send(bad_images(scene.render())['size'], wait=False)
     rig.send(rgb8(scene.render(dot_uv=(0.12, 0.0))))
-    assert len(rig.log.lines) == 2
+    assert len(dropped_lines(capfd)) == 2
 
 
 def test_a_bad_prr_parameter_is_refused_at_start_up(context):
@@ -248,7 +246,7 @@ def test_an_episode_stamped_in_the_future_is_refused_with_a_log_line(context, ex
     rig.send(rgb8(scene.render(dot_uv=START)))
     rig.episode.publish(Header(stamp=Time(sec=2**31 - 1), frame_id='99'))
     spin_until(executor, lambda: 'stamped' in capfd.readouterr().err)
-    assert rig.node.episode_id != '99'
+    assert rig.node.episode.episode_id != '99'
     key = rig.send(rgb8(scene.render(dot_uv=START)))     # frames still flow
     assert key in rig.got['image']
     rig.start_episode()                                  # and a sane episode still starts

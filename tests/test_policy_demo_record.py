@@ -14,6 +14,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'rlp_policy_pkg'))
 
 from rclpy_helpers import spin_until  # noqa: E402
+from rlp_description.qos import EPISODE_QOS  # noqa: E402
 from rlp_policy_pkg import animation  # noqa: E402
 from rlp_policy_pkg import bag_record  # noqa: E402
 
@@ -47,7 +48,7 @@ def test_the_bag_holds_what_the_node_received(executor, context, tmp_path):
     # the episode topic is transient local: published before the recorder matched, it comes
     episode = Header(frame_id='7')
     episode.stamp.sec = 3
-    talker.create_publisher(Header, '/rlp/episode', bag_record.EPISODE_QOS).publish(episode)
+    talker.create_publisher(Header, '/rlp/episode', EPISODE_QOS).publish(episode)
     cam = talker.create_publisher(Image, '/camera/image_raw', topics['/camera/image_raw'][1])
     joints = talker.create_publisher(JointState, '/joint_states', 10)
     laser = talker.create_publisher(Bool, '/rlp/laser', 10)

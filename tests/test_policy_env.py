@@ -15,7 +15,8 @@ from rlp_perception_pkg.reward import sdc_scale  # noqa: E402
 from rlp_policy_pkg.actions import ETA, initial_target  # noqa: E402
 from rlp_policy_pkg.env import SPREnv  # noqa: E402
 from rlp_policy_pkg.vector_env import SPRVectorEnv, sigmoid  # noqa: E402
-from rlp_sim_pkg import kinematics as K  # noqa: E402
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import world_to_base  # noqa: E402
 
 
 def red_pixels(obs):
@@ -194,7 +195,7 @@ def test_action_moves_the_dot_where_ik_aims_it():
     scenes = env.world.scenes
 
     def laser_point_base(info):
-        return np.array([K.world_to_base(info['state'][i, 22:25], s.base_position, s.base_yaw)
+        return np.array([world_to_base(info['state'][i, 22:25], s.base_position, s.base_yaw)
                          for i, s in enumerate(scenes)])
 
     _, _, _, _, info = env.step(zeros(2))

@@ -25,10 +25,12 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PKGS = [str(ROOT / p) for p in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg')]
 sys.path[:0] = PKGS
 
-from rlp_perception_pkg import image_msgs  # noqa: E402
+from rlp_description import image_msgs  # noqa: E402
+from rlp_description.kinematics import aim  # noqa: E402
+from rlp_description.qos import EPISODE_QOS  # noqa: E402
 from rlp_perception_pkg.prr import BatchPRR  # noqa: E402
-from rlp_policy_pkg.actions import initial_target, joint_targets  # noqa: E402
-from rlp_policy_pkg.policy_node import EPISODE_QOS, PolicyNode  # noqa: E402
+from rlp_policy_pkg.actions import initial_target  # noqa: E402
+from rlp_policy_pkg.policy_node import PolicyNode  # noqa: E402
 from rlp_sim_pkg.batched_world import BatchedWorld  # noqa: E402
 
 
@@ -109,14 +111,14 @@ def test_servo_node_traces_the_circle_in_closed_loop(context, executor):
     node = policy_node(context, executor)
     plant.connect()
     plant.episode(1)                                    # the graph-wide episode signal
-    spin_until(executor, lambda: node.active)
+    spin_until(executor, lambda: node.tracer.active)
     for frame in range(1, 257):
         plant.send()
         plant.wait_command(frame)
         plant.step()
     assert plant.out.remaining[0] < 0.3                 # the circle is traced
     spin_until(executor, lambda: plant.lasers[-1] is False)   # episode over: laser off
-    assert not node.active and node.episodes == 1
+    assert not node.tracer.active and node.tracer.episodes == 1
     assert all(list(c.name) == ['pan_joint', 'tilt_joint'] for c in plant.commands)
 
 
@@ -125,11 +127,11 @@ def test_by_default_the_node_runs_the_shipped_model_and_it_traces_the_circle(
     plant = Plant(executor)
     node = PolicyNode(context=context)                  # no parameters: the defaults
     executor.add_node(node)
-    assert node.get_parameter('policy').value == 'rl' and node.policy.name == 'rl'
-    assert node.policy.uses_tau_step                    # the shipped SDC model
+    assert node.get_parameter('policy').value == 'rl' and node.tracer.policy.name == 'rl'
+    assert node.tracer.policy.uses_tau_step                    # the shipped SDC model
     plant.connect()
     plant.episode(1)
-    spin_until(executor, lambda: node.active)
+    spin_until(executor, lambda: node.tracer.active)
     for frame in range(1, 257):
         plant.send()
         plant.wait_command(frame)
@@ -149,10 +151,10 @@ def test_first_target_is_on_the_initial_beam_and_commands_follow_ik(context, exe
     xd = np.array([target.point.x, target.point.y, target.point.z])
     # the servo's first action is 0 (the laser is not seen yet): x^d is x^d_0 itself
     np.testing.assert_allclose(xd, initial_target(plant.out.joints[0]), atol=1e-9)
-    np.testing.assert_allclose(command.position, joint_targets(xd), atol=1e-9)
+    np.testing.assert_allclose(command.position, aim(xd), atol=1e-9)
     assert target.header.frame_id == 'rlp_base'
     assert command.header.stamp.sec == target.header.stamp.sec == stamp
-    assert node.frames == 1
+    assert node.tracer.frames == 1
 
 
 def test_laser_only_during_an_episode(context, executor):
@@ -161,7 +163,7 @@ def test_laser_only_during_an_episode(context, executor):
     plant.connect()
     plant.send()                                        # no episode yet: ignored
     spin_until(executor, lambda: node.images_received == 1)
-    assert node.frames == 0 and not node.active
+    assert node.tracer.frames == 0 and not node.tracer.active
     plant.start()
     for frame in range(1, 4):
         plant.send()
@@ -170,9 +172,9 @@ def test_laser_only_during_an_episode(context, executor):
     spin_until(executor, lambda: plant.lasers and plant.lasers[-1] is False)
     plant.send()                                        # after the episode: ignored
     spin_until(executor, lambda: node.images_received == 5)
-    assert node.frames == 3 and len(plant.commands) == 3 and plant.lasers[-1] is False
+    assert node.tracer.frames == 3 and len(plant.commands) == 3 and plant.lasers[-1] is False
     assert plant.lasers.count(True) == 3                # one per command, none before
-    assert not node.active
+    assert not node.tracer.active
 
 
 def test_episode_signal_starts_each_new_value_once(context, executor):
@@ -180,15 +182,15 @@ def test_episode_signal_starts_each_new_value_once(context, executor):
     plant.episode(5)                                    # before the node exists: latched
     node = policy_node(context, executor)
     plant.connect()
-    spin_until(executor, lambda: node.episodes == 1)
+    spin_until(executor, lambda: node.tracer.episodes == 1)
     seen = node.episode_messages
     plant.episode(5)                                    # the same episode again
     spin_until(executor, lambda: node.episode_messages > seen)
-    assert node.episodes == 1
+    assert node.tracer.episodes == 1
     plant.episode(6)
-    spin_until(executor, lambda: node.episodes == 2)
+    spin_until(executor, lambda: node.tracer.episodes == 2)
     plant.start()                                       # the service starts one too
-    assert node.episodes == 3 and node.active
+    assert node.tracer.episodes == 3 and node.tracer.active
 
 
 def test_images_stamped_before_the_episode_are_ignored(context, executor):
@@ -196,11 +198,11 @@ def test_images_stamped_before_the_episode_are_ignored(context, executor):
     node = policy_node(context, executor)
     plant.connect()
     plant.episode(1, sec=3)
-    spin_until(executor, lambda: node.active)
+    spin_until(executor, lambda: node.tracer.active)
     for _ in range(2):                                  # stamps 1 and 2: the old scene
         plant.send()
     spin_until(executor, lambda: node.images_received == 2)
-    assert node.frames == 0
+    assert node.tracer.frames == 0
     stamp = plant.send()                                # stamp 3: the episode's first frame
     command = plant.wait_command(1)
     assert stamp == 3 and command.header.stamp.sec == 3
@@ -246,7 +248,7 @@ def test_nan_joint_states_at_an_episode_start_wait_for_good_ones(context, execut
         plant.image_pub.publish(msg)
     spin_until(executor, lambda: node.unsafe['joint_states'] == 3 and node._held is not None
                and node._held.header.stamp.sec == 3)
-    assert not plant.commands and True not in plant.lasers and node.frames == 0
+    assert not plant.commands and True not in plant.lasers and node.tracer.frames == 0
     plant.stamp = 3
     plant.send()                            # valid joints (stamp 4): the episode begins
     command = plant.wait_command(1)
@@ -263,14 +265,14 @@ def test_nan_weights_switch_the_laser_off_every_frame(context, executor):
     node = PolicyNode(context=context)                  # the shipped model
     executor.add_node(node)
     with torch.no_grad():
-        for param in node.policy.actor.agent.parameters():
+        for param in node.tracer.policy.actor.agent.parameters():
             param.fill_(float('nan'))
     plant.connect()
     plant.start()
     for frame in range(1, 4):
         plant.send()
         spin_until(executor, lambda: node.unsafe['action'] == frame and plant.lasers.count(False) >= frame)
-    assert not plant.commands and True not in plant.lasers and node.frames == 3
+    assert not plant.commands and True not in plant.lasers and node.tracer.frames == 3
 
 
 def test_nan_weights_in_a_checkpoint_are_refused_at_load(context, tmp_path):
@@ -311,9 +313,9 @@ def test_an_episode_stamped_in_the_future_is_refused(context, executor, capfd):
     plant.connect()
     plant.episode(1, sec=2**31 - 1)                      # 2038: everything would be 'old'
     spin_until(executor, lambda: 'stamped' in capfd.readouterr().err)
-    assert not node.active and node.episodes == 0
+    assert not node.tracer.active and node.tracer.episodes == 0
     plant.episode(2)                                     # a sane one still starts the graph
-    spin_until(executor, lambda: node.active and node.episodes == 1)
+    spin_until(executor, lambda: node.tracer.active and node.tracer.episodes == 1)
 
 
 def test_a_checkpoint_config_asking_for_huge_networks_is_refused_before_allocating(context, tmp_path):

@@ -13,7 +13,8 @@ from rlp_policy_pkg.actions import ETA  # noqa: E402
 from rlp_policy_pkg.policies import ServoPolicy, load_policy  # noqa: E402
 from rlp_policy_pkg.servo import Servo, _Track  # noqa: E402
 from rlp_policy_pkg.vector_env import SPRVectorEnv  # noqa: E402
-from rlp_sim_pkg import kinematics as K  # noqa: E402
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import base_to_world  # noqa: E402
 from rlp_sim_pkg.geometry import ray_plane  # noqa: E402
 
 OBS_KEYS = ('episode_start', 'tau_step')     # all a policy may read besides the image
@@ -52,8 +53,8 @@ def test_probing_measures_the_image_jacobian_of_the_dot():
     estimate = policy.servo.tracks[0].jacobian
 
     def dot_pixel(xd):       # where the beam through x^d meets the board, in pixels
-        origin = K.base_to_world(K.TILT_ORIGIN, scene.base_position, scene.base_yaw)
-        aim = K.base_to_world(xd, scene.base_position, scene.base_yaw) - origin
+        origin = base_to_world(K.TILT_ORIGIN, scene.base_position, scene.base_yaw)
+        aim = base_to_world(xd, scene.base_position, scene.base_yaw) - origin
         _, hit = ray_plane(origin, aim / np.linalg.norm(aim), scene.board_position,
                            scene.board_rotation[:, 2])
         return scene.project(hit)[0]

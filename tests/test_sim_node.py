@@ -16,8 +16,12 @@ from rclpy_helpers import spin_until
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 
-from rlp_sim_pkg import kinematics as K  # noqa: E402
-from rlp_sim_pkg.sim_node import EPISODE_QOS, WATCHDOG_FRAMES, SimNode  # noqa: E402
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import world_to_base  # noqa: E402
+from rlp_description.qos import EPISODE_QOS  # noqa: E402
+from rlp_description.stamps import stamp_ns  # noqa: E402
+from rlp_sim_pkg.sim_laser import WATCHDOG_FRAMES  # noqa: E402
+from rlp_sim_pkg.sim_node import SimNode  # noqa: E402
 
 NAMES = ['pan_joint', 'tilt_joint']
 
@@ -100,7 +104,7 @@ def test_command_moves_joints_and_the_dot_goes_where_ik_says(sim):
     scene = node.world.scene
     for xy in ([0.1, -0.1], [-0.12, 0.05]):
         target = scene.plane_to_world(np.array(xy))
-        pan, tilt = K.inverse(K.world_to_base(target, scene.base_position, scene.base_yaw))
+        pan, tilt = K.inverse(world_to_base(target, scene.base_position, scene.base_yaw))
 
         def arrived():
             return probe.joints and np.allclose(probe.joints[-1].position, [pan, tilt], atol=1e-4)
@@ -157,7 +161,7 @@ def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
     # Lit for at most WATCHDOG_FRAMES frames (one more if the command came in a frame late),
     # then dark for good, though /rlp/laser true still arrives every frame.
     assert not any(dots[WATCHDOG_FRAMES:]), dots
-    assert node.watchdog_trips == 1
+    assert node.laser.watchdog_trips == 1
     probe.spin_commanding(lambda: lit(probe), here, laser=True)     # fresh commands relight it
 
 
@@ -176,10 +180,6 @@ def test_start_with_a_seed_reproduces_the_first_image(sim):
     node.set_parameters([Parameter('seed', value=7)])
     assert 'seed 7' in probe.start().message
     assert np.array_equal(probe.fresh_images(), first)
-
-
-def stamp_ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def test_start_publishes_a_latched_episode_stamped_after_the_reset(sim):

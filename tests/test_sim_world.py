@@ -8,7 +8,8 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 
-from rlp_sim_pkg import kinematics as K  # noqa: E402
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import world_to_base  # noqa: E402
 from rlp_sim_pkg import scene as S  # noqa: E402
 from rlp_sim_pkg.batched_world import BatchedWorld  # noqa: E402
 from rlp_sim_pkg.fast_renderer import (  # noqa: E402
@@ -32,7 +33,7 @@ def red(img):
 
 def aim(scene, xy):
     """Joint angles that put the beam on plane point xy."""
-    return K.inverse(K.world_to_base(scene.plane_to_world(np.asarray(xy, float)),
+    return K.inverse(world_to_base(scene.plane_to_world(np.asarray(xy, float)),
                                      scene.base_position, scene.base_yaw))
 
 

@@ -10,35 +10,13 @@ prints its pty; pass it as port:=, and the video as camera:= (loop:=true to repl
 policy:= and model:= left empty keep policy_node's defaults. This file only names
 executables: rlp_driver_pkg gains no dependency on the perception or policy packages.
 """
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-
-def policy_node(context):
-    # Only what the user gave: an empty argument means "the node's own default".
-    params = {name: LaunchConfiguration(name).perform(context) for name in ('policy', 'model')}
-    params = {name: value for name, value in params.items() if value}
-    return [Node(package='rlp_policy_pkg', executable='policy_node', name='policy_node',
-                 parameters=[params] if params else [], output='screen')]
-
-
-def localhost_dds():
-    """DDS on this machine only, unless the user has a Fast DDS profile of their own or chose a
-    discovery range (SUBNET: the network). LOCALHOST becomes SYSTEM_DEFAULT, the profile's own:
-    under LOCALHOST rmw_fastrtps_cpp binds sockets to every interface."""
-    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or \
-            os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST') != 'LOCALHOST':
-        return []
-    profile = os.path.join(get_package_share_directory('rlp_driver_pkg'), 'config',
-                           'fastdds_localhost.xml')
-    return [SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE', profile),
-            SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SYSTEM_DEFAULT')]
+from rlp_description.launch_common import localhost_dds, policy_node
 
 
 def generate_launch_description():

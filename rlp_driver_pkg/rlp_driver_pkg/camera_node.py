@@ -7,7 +7,6 @@ as the frame is read, before any conversion): perception_node compares it with t
 /rlp/episode stamp to tell frames of a new episode from older ones. A camera that vanishes is reopened
 every reopen_s; a file that ends is replayed when `loop` is true, else the node idles.
 """
-import array
 import sys
 
 import cv2
@@ -15,8 +14,12 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+
+from rlp_description import topics as T
+from rlp_description.image_msgs import IMAGE_SIZE, encode
+from rlp_description.qos import SENSOR_QOS
 
 
 def open_capture(device):
@@ -40,17 +43,17 @@ class CameraNode(Node):
         super().__init__('camera_node', **kwargs)
         # The device may come as an int (-p device:=0) or a string (-p device:=/dev/video0).
         self.device = self.declare_parameter('device', '0', ParameterDescriptor(dynamic_typing=True)).value
-        self.width = self.declare_parameter('width', 96).value
-        self.height = self.declare_parameter('height', 96).value
+        self.width = self.declare_parameter('width', IMAGE_SIZE).value
+        self.height = self.declare_parameter('height', IMAGE_SIZE).value
         rate_hz = self.declare_parameter('rate_hz', 20.0).value
-        self.frame_id = self.declare_parameter('frame_id', 'camera').value
+        self.frame_id = self.declare_parameter('frame_id', T.CAMERA_FRAME).value
         self.loop = self.declare_parameter('loop', False).value
         self.reopen_s = self.declare_parameter('reopen_s', 1.0).value
         if self.width <= 0 or self.height <= 0 or rate_hz <= 0:
             raise ValueError(f'width, height and rate_hz must be positive '
                              f'(got {self.width}, {self.height}, {rate_hz})')
 
-        self.pub = self.create_publisher(Image, '/camera/image_raw', qos_profile_sensor_data)
+        self.pub = self.create_publisher(Image, T.CAMERA_IMAGE, SENSOR_QOS)
         self.cap = None
         self.finished = False
         self.frames = 0
@@ -103,15 +106,7 @@ class CameraNode(Node):
         if frame.shape[1] != self.width or frame.shape[0] != self.height:
             frame = cv2.resize(frame, (self.width, self.height), interpolation=cv2.INTER_AREA)
         rgb = cv2.cvtColor(frame, cv2.COLOR_BGR2RGB)
-        msg = Image()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
-        msg.height, msg.width = rgb.shape[:2]
-        msg.encoding = 'rgb8'
-        msg.is_bigendian = 0
-        msg.step = msg.width * 3
-        msg.data = array.array('B', rgb.tobytes())     # what rclpy stores: no per-element check
-        self.pub.publish(msg)
+        self.pub.publish(encode(rgb, Header(stamp=stamp, frame_id=self.frame_id)))
         self.frames += 1
 
     def destroy_node(self):

@@ -18,61 +18,36 @@ remaining ratio out (DESIGN.md sections 2 and 5).
 Image and PointStamped carry the camera frame's header. The first frame of an episode
 gives /prr/image, /prr/laser_pixel and /prr/remaining (1.0, or 0.0 if it shows no
 pattern) but no reward: a reward needs a step. A frame that cannot be used is dropped
-with a rate-limited warning naming the problem; the next good frame is processed as usual.
+with a rate-limited warning (at most one every log_period_s) naming the problem; the next
+good frame is processed as usual.
 """
 import dataclasses
-import math
 import sys
-import time
 
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, Header
 
-from . import image_msgs
+from rlp_description import image_msgs
+from rlp_description import topics as T
+from rlp_description.episodes import EpisodeFollower, FutureEpisode
+from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
+
 from .metrics import remaining_ratio
 from .prr import PRR, PRRParams
 from .reward import SPRReward
-
-# Outputs are reliable, depth 10: they reach reliable and best-effort subscribers alike.
-OUTPUT_QOS = 10
-# /rlp/episode: latched, so a node that joins late still learns the current episode.
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
-
-
-class ThrottledLog:
-    """At most one warning per reason every `period` seconds, with a count of the rest."""
-
-    def __init__(self, logger, period=2.0):
-        self.logger = logger
-        self.period = period
-        self._last = {}
-        self._suppressed = {}
-
-    def warning(self, reason, message):
-        now = time.monotonic()
-        if now - self._last.get(reason, -math.inf) < self.period:
-            self._suppressed[reason] = self._suppressed.get(reason, 0) + 1
-            return
-        more = self._suppressed.pop(reason, 0)
-        self._last[reason] = now
-        self.logger.warning(message + (f' ({more} more since the last report)' if more else ''))
 
 
 class PerceptionNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('perception_node', **kwargs)
-        self.width = self.declare_parameter('image_width', 96).value
-        self.height = self.declare_parameter('image_height', 96).value
-        log_period = self.declare_parameter('log_period_s', 2.0).value
+        self.width = self.declare_parameter('image_width', image_msgs.IMAGE_SIZE).value
+        self.height = self.declare_parameter('image_height', image_msgs.IMAGE_SIZE).value
+        self.log_period_s = self.declare_parameter('log_period_s', 2.0).value
         # Every PRR threshold is a parameter prr.<name>, e.g. prr.plane_gray_min.
         params = PRRParams(**{f.name: self.declare_parameter(f'prr.{f.name}', f.default).value
                               for f in dataclasses.fields(PRRParams)})
@@ -84,40 +59,33 @@ class PerceptionNode(Node):
         self.reward = SPRReward()
         self.episode_pending = True         # the first frame starts the first episode
         self.episodes = 0
-        self.episode_id = None              # frame_id of the latest /rlp/episode
-        self.episode_stamp_ns = None        # its stamp: frames before it are stale
+        self.episode = EpisodeFollower()
         self.dropped = {}                   # reason -> count
-        self.log = ThrottledLog(self.get_logger(), log_period)
 
-        self.image_pub = self.create_publisher(Image, '/prr/image', OUTPUT_QOS)
-        self.pixel_pub = self.create_publisher(PointStamped, '/prr/laser_pixel', OUTPUT_QOS)
-        self.reward_pub = self.create_publisher(Float32, '/prr/reward', OUTPUT_QOS)
-        self.remaining_pub = self.create_publisher(Float32, '/prr/remaining', OUTPUT_QOS)
-        self.create_subscription(Image, '/camera/image_raw', self.on_image,
-                                 qos_profile_sensor_data)
-        self.create_subscription(Header, '/rlp/episode', self.on_episode, EPISODE_QOS)
+        # Outputs are reliable: they reach reliable and best-effort subscribers alike.
+        self.image_pub = self.create_publisher(Image, T.PRR_IMAGE, DEFAULT_DEPTH)
+        self.pixel_pub = self.create_publisher(PointStamped, T.PRR_LASER_PIXEL, DEFAULT_DEPTH)
+        self.reward_pub = self.create_publisher(Float32, T.PRR_REWARD, DEFAULT_DEPTH)
+        self.remaining_pub = self.create_publisher(Float32, T.PRR_REMAINING, DEFAULT_DEPTH)
+        self.create_subscription(Image, T.CAMERA_IMAGE, self.on_image, SENSOR_QOS)
+        self.create_subscription(Header, T.EPISODE, self.on_episode, EPISODE_QOS)
 
     def on_episode(self, msg):
-        ahead_s = (_ns(msg.stamp) - self.get_clock().now().nanoseconds) / 1e9
-        if ahead_s > EPISODE_MAX_AHEAD_S:
-            # Frames stamped before it would all be dropped: the graph would stall silently.
-            self.get_logger().warning(
-                f'ignored /rlp/episode {msg.frame_id!r}: stamped {ahead_s:.1f} s ahead of this '
-                f'node\'s clock (at most {EPISODE_MAX_AHEAD_S:g} s allowed)', throttle_duration_sec=2.0)
-            return
-        if msg.frame_id != self.episode_id:
-            self.episode_id = msg.frame_id
-            self.episode_stamp_ns = _ns(msg.stamp)
-            self.episode_pending = True
+        try:
+            if self.episode.update(msg, self.get_clock().now().nanoseconds):
+                self.episode_pending = True
+        except FutureEpisode as e:
+            self.get_logger().warning(str(e), throttle_duration_sec=2.0)
 
     def on_image(self, msg):
-        if self.episode_stamp_ns is not None and _ns(msg.header.stamp) < self.episode_stamp_ns:
+        if self.episode.is_stale(msg.header.stamp):
             return                          # taken before the episode: the old scene
         try:
             frame = image_msgs.resize(image_msgs.decode(msg), self.width, self.height)
         except image_msgs.BadImage as bad:
             self.dropped[bad.reason] = self.dropped.get(bad.reason, 0) + 1
-            self.log.warning(bad.reason, f'dropped a /camera/image_raw frame: {bad}')
+            self.get_logger().warning(f'dropped a /camera/image_raw frame: {bad}',
+                                      throttle_duration_sec=self.log_period_s)
             return
         if self.episode_pending:
             self.episode_pending = False
@@ -143,10 +111,6 @@ class PerceptionNode(Node):
         if reward is not None:
             self.reward_pub.publish(Float32(data=reward))
         self.remaining_pub.publish(Float32(data=float(remaining)))
-
-
-def _ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def main(args=None):

@@ -3,16 +3,15 @@
     a = (dx, dy, dz, tau): raw policy output
     x^d_0 = the point 0.8 m along the initial beam (rlp_base)
     x^d_t = x^d_{t-1} + ETA * clip(a[:3], -4, 4)
-    joint targets = clip_to_limits(IK(x^d_t))        (paper eqs 1-3, 16)
+    joint targets = kinematics.aim(x^d_t): IK, clamped into the limits (paper eqs 1-3, 16)
 """
 import numpy as np
 
-from rlp_sim_pkg import kinematics as K
+from rlp_description import kinematics as K
 
 ETA = 2.5e-3            # m of x^d per unit of action
 ACTION_CLIP = 4.0       # |dx|, |dy|, |dz| <= 4: at most 1 cm per axis per frame
 START_DISTANCE = 0.8    # m along the initial beam: x^d_0
-IMAGE_SIZE = 96         # observations are 3 x 96 x 96
 
 
 def initial_target(joints):
@@ -26,9 +25,3 @@ def integrate(xd, action):
     """x^d after the position part of `action` (..., 4 or 3); NaN counts as 0."""
     delta = np.nan_to_num(np.asarray(action, np.float64)[..., :3], nan=0.0)
     return xd + ETA * np.clip(delta, -ACTION_CLIP, ACTION_CLIP)
-
-
-def joint_targets(xd):
-    """(..., 2) pan, tilt that aim the beam at x^d, clamped into the joint limits."""
-    pan, tilt = K.clip_to_limits(*K.inverse(xd))
-    return np.stack([pan, tilt], axis=-1)

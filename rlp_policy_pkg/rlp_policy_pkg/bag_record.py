@@ -17,28 +17,28 @@ import shutil
 import time
 from collections import Counter
 
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 
-RELIABLE = QoSProfile(depth=10)
+from rlp_description import topics as T
+from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
+
+RELIABLE = QoSProfile(depth=DEFAULT_DEPTH)
 QUEUE_DEPTH = 1000              # per topic: 50 s of one topic at 20 Hz
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # topic -> (type, the publisher's QoS: README's topic table)
 TOPICS = {
-    '/camera/image_raw': ('sensor_msgs/msg/Image', qos_profile_sensor_data),
-    '/prr/image': ('sensor_msgs/msg/Image', RELIABLE),
-    '/prr/laser_pixel': ('geometry_msgs/msg/PointStamped', RELIABLE),
-    '/prr/remaining': ('std_msgs/msg/Float32', RELIABLE),
-    '/joint_states': ('sensor_msgs/msg/JointState', RELIABLE),
-    '/rlp/joint_command': ('sensor_msgs/msg/JointState', RELIABLE),
-    '/rlp/laser': ('std_msgs/msg/Bool', RELIABLE),
-    '/rlp/episode': ('std_msgs/msg/Header', EPISODE_QOS),
+    T.CAMERA_IMAGE: ('sensor_msgs/msg/Image', SENSOR_QOS),
+    T.PRR_IMAGE: ('sensor_msgs/msg/Image', RELIABLE),
+    T.PRR_LASER_PIXEL: ('geometry_msgs/msg/PointStamped', RELIABLE),
+    T.PRR_REMAINING: ('std_msgs/msg/Float32', RELIABLE),
+    T.JOINT_STATES: ('sensor_msgs/msg/JointState', RELIABLE),
+    T.JOINT_COMMAND: ('sensor_msgs/msg/JointState', RELIABLE),
+    T.LASER: ('std_msgs/msg/Bool', RELIABLE),
+    T.EPISODE: ('std_msgs/msg/Header', EPISODE_QOS),
 }
 
 

@@ -38,11 +38,13 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32, Header
 from std_srvs.srv import Trigger
 
+from rlp_description.qos import EPISODE_QOS
+from rlp_description.stamps import stamp_ns
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
 from rlp_perception_pkg.prr import PRR
 
@@ -51,8 +53,6 @@ from . import evaluation_figures as figs
 from .bag_record import BagRecorder
 from .evaluate import parse_patterns
 
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GRAPH_NODES = ('sim_node', 'perception_node', 'policy_node')
 START_TIMEOUT_S = 90.0          # pybullet and torch take a while to import on a slow machine
 FRAMES = 256                    # policy_node's episode (its episode_frames)
@@ -80,10 +80,6 @@ def build_parser():
     p.add_argument('--bag', default=True, action=argparse.BooleanOptionalAction,
                    help='record the topics into OUT/demo.bag (default: yes)')
     return p
-
-
-def stamp_ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 class Recorder(Node):

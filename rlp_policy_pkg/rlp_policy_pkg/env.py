@@ -14,9 +14,10 @@ info is the vector env's, row 0; info['laser_pixel'] is None while no laser is s
 import gymnasium as gym
 import numpy as np
 
+from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_sim_pkg.patterns import LEARNED
 
-from .vector_env import IMAGE_SIZE, SPRVectorEnv
+from .vector_env import SPRVectorEnv
 
 
 class SPREnv(gym.Env):

@@ -78,6 +78,19 @@ def default_model_path():
     return os.fspath(path) if path.is_file() else None
 
 
+def policy_from_parameters(policy, model, device, deterministic):
+    """policy_node's policy for its parameters; ValueError (one line) for a bad value or a
+    model that is missing or does not load."""
+    if policy not in ('rl', 'servo'):
+        raise ValueError(f"policy must be 'rl' or 'servo', got {policy!r}")
+    if device not in ('cpu', 'cuda') and not str(device).startswith('cuda:'):
+        raise ValueError(f"device must be 'cpu' or 'cuda', got {device!r}")
+    if policy == 'rl':
+        import torch
+        torch.set_num_threads(1)   # batch-1 inference: a second thread only adds jitter
+    return load_policy('servo' if policy == 'servo' else (model or 'rl'), device, bool(deterministic))
+
+
 def load_policy(name_or_path, device='cpu', deterministic=True):
     """'servo' -> ServoPolicy; 'rl' -> the shipped model; a path -> that checkpoint.
 

@@ -42,6 +42,8 @@ coming tau step, which is how evaluation runs an SDC policy at a chosen tau).
 import numpy as np
 from gymnasium import spaces
 
+from rlp_description import kinematics as K
+from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_perception_pkg.prr import BatchPRR
 from rlp_perception_pkg.reward import SPRReward, reward_params
 from rlp_sim_pkg.batched_world import BatchedWorld
@@ -49,8 +51,8 @@ from rlp_sim_pkg.patterns import LEARNED
 from rlp_sim_pkg.state import STATE_DIM
 
 # ETA and ACTION_CLIP are re-exported: the action's scale is part of the env's contract
-from .actions import ACTION_CLIP, ETA, IMAGE_SIZE  # noqa: F401
-from .actions import initial_target, integrate, joint_targets
+from .actions import ACTION_CLIP, ETA  # noqa: F401
+from .actions import initial_target, integrate
 
 TAU_MODES = ('fixed', 'policy')
 
@@ -151,7 +153,7 @@ class SPRVectorEnv:
 
         # Position action -> x^d -> IK joint targets (tau-step envs keep theirs).
         self.xd[run] = integrate(self.xd[run], a[run])
-        out = self.world.step(joint_targets(self.xd), np.ones(n, bool))
+        out = self.world.step(K.aim(self.xd), np.ones(n, bool))
         prr = self.prr.step(np.ascontiguousarray(out.frames.transpose(0, 2, 3, 1)))
         rew = self.reward_fn.step(prr.laser_px, prr.overlap_px)
 

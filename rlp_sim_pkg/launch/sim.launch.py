@@ -7,19 +7,18 @@ policy:= and model:= left empty keep policy_node's defaults (the shipped model; 
 runs the training-free baseline). This file only names executables: rlp_sim_pkg gains no
 dependency on the perception or policy packages (which depend on it).
 """
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
+from rlp_description.launch_common import localhost_dds, policy_node
+
 
 def check_arguments(context):
     """Bad arguments end the launch with one line before any process starts."""
-    from rlp_sim_pkg.sim_node import check_parameter
+    from rlp_sim_pkg.node_params import check_parameter
     kinds = {'pattern': str, 'tau': float, 'seed': int, 'renderer': str, 'rate': float}
     for name, kind in kinds.items():
         text = LaunchConfiguration(name).perform(context)
@@ -31,27 +30,6 @@ def check_arguments(context):
         if reason:
             raise RuntimeError(f'sim.launch.py: {name}:={text}: {reason}')
     return []
-
-
-def policy_node(context):
-    # Only what the user gave: an empty argument means "the node's own default".
-    params = {name: LaunchConfiguration(name).perform(context) for name in ('policy', 'model')}
-    params = {name: value for name, value in params.items() if value}
-    return [Node(package='rlp_policy_pkg', executable='policy_node', name='policy_node',
-                 parameters=[params] if params else [], output='screen')]
-
-
-def localhost_dds():
-    """DDS on this machine only, unless the user has a Fast DDS profile of their own or chose a
-    discovery range (SUBNET: the network). LOCALHOST becomes SYSTEM_DEFAULT, the profile's own:
-    under LOCALHOST rmw_fastrtps_cpp binds sockets to every interface."""
-    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or \
-            os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST') != 'LOCALHOST':
-        return []
-    profile = os.path.join(get_package_share_directory('rlp_sim_pkg'), 'config',
-                           'fastdds_localhost.xml')
-    return [SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE', profile),
-            SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SYSTEM_DEFAULT')]
 
 
 def generate_launch_description():

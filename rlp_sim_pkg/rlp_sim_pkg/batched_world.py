@@ -15,9 +15,11 @@ import dataclasses
 
 import numpy as np
 
-from . import kinematics as K
+from rlp_description import kinematics as K
+
 from . import patterns as P
 from .fast_renderer import FastRenderer, dot_outlines, draw_dots
+from .geometry import base_to_world
 from .ground_truth import Coverage
 from .motion import track
 from .patterns import BOARD_SIZE
@@ -112,7 +114,7 @@ class BatchedWorld:
         self.targets[i] = self.q[i]
         self._base[i] = FastRenderer(s, pat).base
         self._hom[i] = s.board_homography()
-        self._origin[i] = K.base_to_world(K.TILT_ORIGIN, s.base_position, s.base_yaw)
+        self._origin[i] = base_to_world(K.TILT_ORIGIN, s.base_position, s.base_yaw)
         self._yaw[i] = s.base_yaw
         self._centre[i] = s.board_position
         self._axes[i] = s.board_rotation
@@ -122,8 +124,7 @@ class BatchedWorld:
     # ---- stepping -----------------------------------------------------------------------
     def point_targets(self, points):
         """Joint targets (N, 2) that aim each beam at a point (N, 3) in its rlp_base (IK)."""
-        pan, tilt = K.inverse(points)
-        return np.stack(K.clip_to_limits(pan, tilt), axis=-1)
+        return K.aim(points)
 
     def step(self, targets=None, laser=None):
         """One 20 Hz frame for every world: joint targets (N, 2) rad, laser (N,) bool."""
@@ -152,7 +153,7 @@ class BatchedWorld:
                              np.stack([x.state for x in f]), np.stack([x.hit for x in f]),
                              self.laser.copy(), np.array([x.remaining for x in f]),
                              self.index.copy())
-        direction = K.base_to_world(K.beam_direction(self.q[:, 0], self.q[:, 1]),
+        direction = base_to_world(K.beam_direction(self.q[:, 0], self.q[:, 1]),
                                     np.zeros(3), self._yaw)
         normal = self._axes[:, :, 2]
         lp = laser_point(self._origin, direction, self._centre, normal)

@@ -73,3 +73,15 @@ def ray_plane(origin, direction, plane_point, plane_normal):
         t = np.sum((plane_point - origin) * plane_normal, axis=-1) / denom
     t = np.where((np.abs(denom) > 1e-12) & (t >= 0.0), t, np.nan)
     return t, origin + t[..., None] * direction
+
+
+def base_to_world(points, base_position, base_yaw):
+    """Points (..., 3) in rlp_base -> world, for a base at `base_position` turned by yaw."""
+    r = rot_z(base_yaw)
+    return np.einsum('...ij,...j->...i', r, np.asarray(points, float)) + base_position
+
+
+def world_to_base(points, base_position, base_yaw):
+    """Points (..., 3) in the world -> rlp_base."""
+    r = rot_z(base_yaw)
+    return np.einsum('...ji,...j->...i', r, np.asarray(points, float) - base_position)

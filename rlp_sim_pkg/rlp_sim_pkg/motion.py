@@ -6,7 +6,8 @@ exactly that; tests/test_sim_world.py holds it to pybullet's joints.
 """
 import numpy as np
 
-from . import kinematics as K
+from rlp_description import kinematics as K
+
 from .robot import POSITION_GAIN
 
 PHYSICS_HZ = 240

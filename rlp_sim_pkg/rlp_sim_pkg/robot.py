@@ -4,22 +4,17 @@ Joint control is pybullet's position motor (POSITION_CONTROL). Bullet solves tha
 velocity constraint, v' = clip(kp (q* - q) / dt, +-v_max) when the effort limit is not hit,
 which is exactly the first-order law `motion.py` integrates in numpy for the fast path.
 """
-import importlib.resources
-
 import numpy as np
 import pybullet as p
 
-from . import kinematics
+from rlp_description import kinematics
+from rlp_description.urdf import urdf_path
+
 from .geometry import matrix_to_quaternion, quaternion_to_matrix, rot_z
 
 POSITION_GAIN = 0.25      # kp of the position motor: 25 % of the error closed per 240 Hz step
 EFFORT_LIMIT = 1.5        # N m, as the URDF
 PAN, TILT, LASER = 0, 1, 2   # joint / link indices in the URDF
-
-
-def urdf_path():
-    """Filesystem path of the shipped URDF (works from a source tree, pip or colcon install)."""
-    return str(importlib.resources.files('rlp_sim_pkg') / 'data' / 'rlp.urdf')
 
 
 class Robot:

@@ -11,8 +11,9 @@ import dataclasses
 
 import numpy as np
 
-from . import kinematics as K
-from .geometry import ray_plane, rpy_matrix, rot_y, rot_z
+from rlp_description import kinematics as K
+
+from .geometry import ray_plane, rot_y, rot_z, rpy_matrix, world_to_base
 from .patterns import BOARD_SIZE
 
 # Nominal scene (DESIGN.md section 4)
@@ -137,7 +138,7 @@ class Scene:
 
     def initial_joints(self):
         """Joint angles that put the beam on laser_start."""
-        target = K.world_to_base(self.plane_to_world(self.laser_start),
+        target = world_to_base(self.plane_to_world(self.laser_start),
                                  self.base_position, self.base_yaw)
         return K.inverse(target)
 

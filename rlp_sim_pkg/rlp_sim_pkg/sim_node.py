@@ -2,10 +2,10 @@
 
 Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame; follows
 /rlp/joint_command (JointState: both joints by name, or two positions in joint order; clamped
-to the joint limits) and /rlp/laser (Bool) under the board's safety rule (docs/safety.md):
-the simulated laser is on only while valid commands keep coming within the watchdog period
-(WATCHDOG_FRAMES frames of simulated time, 200 ms); a bad or stale command switches it off
-until a new /rlp/laser true follows fresh commands.
+to the joint limits) and /rlp/laser (Bool) under the board's safety rule (docs/safety.md,
+sim_laser.py): the simulated laser is on only while valid commands keep coming within the
+watchdog period (200 ms of simulated time); a bad or stale command switches it off until a
+new /rlp/laser true follows fresh commands.
 
 /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with the current
 parameters and the `seed` parameter if it was set since the last start (the first start uses
@@ -15,13 +15,12 @@ transient local, depth 1), which starts the episode in perception_node and polic
 every camera frame stamped at or after it shows the new scene, the first one a frame period
 after it.
 
-Parameters: pattern (name, superformula:... or PNG path; parsed once when set), tau [0, 1],
-seed (>= 0), rate (frames per wall-clock second in [0.1, 1000]; each frame is 1/20 s of
-simulated time, so 20 is real time), image_width, image_height, renderer (pybullet | fast). pattern, tau, size and
-renderer apply from the next /rlp/start; rate applies at once.
+Parameters (node_params.py): pattern (name, superformula:... or PNG path; parsed once when
+set), tau [0, 1], seed (>= 0), rate (frames per wall-clock second in [0.1, 1000]; each frame
+is 1/20 s of simulated time, so 20 is real time), image_width, image_height, renderer
+(pybullet | fast). pattern, tau, size and renderer apply from the next /rlp/start; rate
+applies at once.
 """
-import array
-import math
 import sys
 
 import numpy as np
@@ -29,70 +28,28 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
-from . import kinematics as K
-from . import patterns as P
-from .world import RENDERERS, World
+from rlp_description import kinematics as K
+from rlp_description import topics as T
+from rlp_description.commands import BadCommand, joint_targets
+from rlp_description.image_msgs import encode
+from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
 
-MAX_IMAGE_SIDE = 1024
-FRAME_S = 0.05           # simulated time per frame (20 Hz control)
-# The board's 200 ms watchdog, counted in simulated frames so that it holds at any `rate`:
-# a command answering frame n keeps the laser on in frames n+1 .. n+3, frame n+4 is dark.
-WATCHDOG_FRAMES = 4
-# /rlp/episode: latched, so a node that joins late still learns the current episode.
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-MIN_RATE, MAX_RATE = 0.1, 1000.0       # frames per wall-clock second
-
-
-def load_pattern(value):
-    """The Pattern of a `pattern` parameter; ValueError (with the reason) for any bad value."""
-    try:
-        return P.resolve(value)
-    except (ValueError, TypeError, OverflowError, MemoryError) as e:
-        raise ValueError(str(e) or type(e).__name__) from None
-
-
-def check_parameter(name, value):
-    """None if `value` is acceptable for parameter `name`, else the reason."""
-    if name == 'pattern':
-        try:
-            load_pattern(value)
-        except ValueError as e:
-            return str(e)
-    elif name == 'tau':
-        if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-            return f'tau must be a number in [0, 1], got {value!r}'
-    elif name == 'seed':
-        if not isinstance(value, int) or value < 0:
-            return f'seed must be an integer >= 0, got {value!r}'
-    elif name == 'rate':
-        if not isinstance(value, (int, float)) or not MIN_RATE <= value <= MAX_RATE:
-            return f'rate must be in [{MIN_RATE:g}, {MAX_RATE:g}] frames/s, got {value!r}'
-    elif name in ('image_width', 'image_height'):
-        if not isinstance(value, int) or not 8 <= value <= MAX_IMAGE_SIDE:
-            return f'{name} must be an integer in [8, {MAX_IMAGE_SIDE}], got {value!r}'
-    elif name == 'renderer':
-        if value not in RENDERERS:
-            return f'renderer must be one of {", ".join(RENDERERS)}, got {value!r}'
-    return None
+from .node_params import DEFAULTS, check_parameter, load_pattern
+from .sim_laser import FRAME_S, WATCHDOG_FRAMES, SimLaser
+from .world import World
 
 
 class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
-        defaults = dict(pattern='circle', tau=0.0, seed=0, rate=20.0, image_width=96,
-                        image_height=96, renderer='pybullet')
-        for name, value in defaults.items():
+        for name, value in DEFAULTS.items():
             self.declare_parameter(name, value)
-        for name in defaults.keys() - {'pattern'}:
+        for name in DEFAULTS.keys() - {'pattern'}:
             reason = check_parameter(name, self.get_parameter(name).value)
             if reason:
                 raise ValueError(reason)
@@ -102,21 +59,17 @@ class SimNode(Node):
         self._episode_seed = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self.image_pub = self.create_publisher(Image, '/camera/image_raw', qos_profile_sensor_data)
-        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
-        self.create_subscription(JointState, '/rlp/joint_command', self._on_command, 10)
-        self.create_subscription(Bool, '/rlp/laser', self._on_laser, 10)
-        self.episode_pub = self.create_publisher(Header, '/rlp/episode', EPISODE_QOS)
-        self.create_service(Trigger, '/rlp/start', self._on_start)
+        self.image_pub = self.create_publisher(Image, T.CAMERA_IMAGE, SENSOR_QOS)
+        self.joint_pub = self.create_publisher(JointState, T.JOINT_STATES, DEFAULT_DEPTH)
+        self.episode_pub = self.create_publisher(Header, T.EPISODE, EPISODE_QOS)
+        self.create_subscription(JointState, T.JOINT_COMMAND, self._on_command, DEFAULT_DEPTH)
+        self.create_subscription(Bool, T.LASER, self._on_laser, DEFAULT_DEPTH)
+        self.create_service(Trigger, T.START, self._on_start)
 
         self.world = None
         self.episode = 0            # /rlp/start calls so far; the scene at start-up is episode 0
         self.frames = 0             # frames published so far: the simulated clock
-        self.laser_requested = False
-        self.laser_requested_at = -math.inf    # in frames, like the two below
-        self.last_command = -math.inf          # the frame a valid command answered
-        self.laser_lit = False                 # the laser in the last frame
-        self.watchdog_trips = 0
+        self.laser = SimLaser()
         self._new_episode()
         self._seed_given = True     # the start-up scene is no episode: the first /rlp/start uses `seed`
         self.timer = None
@@ -128,8 +81,7 @@ class SimNode(Node):
 
     # ---- episodes -----------------------------------------------------------------------
     def _new_episode(self):
-        par = {n: self.get_parameter(n).value for n in
-               ('pattern', 'tau', 'seed', 'image_width', 'image_height', 'renderer')}
+        par = {n: self.get_parameter(n).value for n in DEFAULTS}
         size = (par['image_width'], par['image_height'], par['renderer'])
         if self.world is None or (self.world.width, self.world.height,
                                   self.world.renderer) != size:
@@ -143,7 +95,7 @@ class SimNode(Node):
         self._seed_given = False
         self.frame = self.world.reset(self._episode_seed, float(par['tau']), self._pattern)
         self.targets = self.frame.joints.copy()
-        self.laser_requested = self.laser_lit = False
+        self.laser.reset()
         return par
 
     def _on_start(self, request, response):
@@ -192,54 +144,30 @@ class SimNode(Node):
     # ---- commands -----------------------------------------------------------------------
     def _on_command(self, msg):
         try:
-            targets = command_targets(list(msg.name), list(msg.position))
-        except ValueError as e:
+            targets, _ = joint_targets(list(msg.name), list(msg.position), K.JOINT_NAMES, K.JOINT_LIMITS)
+        except BadCommand as e:
             self.get_logger().warning(f'ignored /rlp/joint_command, laser off: {e}',
                                       throttle_duration_sec=2.0)
-            self.laser_requested = False
-            self.last_command = -math.inf
+            self.laser.reject()
             return
-        self.targets = np.array(K.clip_to_limits(*targets))
-        self.last_command = self.frames
+        self.targets = np.array(targets)
+        self.laser.command(self.frames)
 
     def _on_laser(self, msg):
-        self.laser_requested = bool(msg.data)
-        self.laser_requested_at = self.frames
-
-    def laser_on(self):
-        """The safety rule for the next frame (as the board's watchdog, laser_gate.py)."""
-        now = self.frames + 1
-        armed = now - self.last_command < WATCHDOG_FRAMES
-        if self.laser_requested and not armed:
-            if self.laser_lit:
-                self.laser_requested = False
-                self.watchdog_trips += 1
-                self.get_logger().warning(
-                    f'no valid /rlp/joint_command for {WATCHDOG_FRAMES * FRAME_S * 1000:.0f} ms '
-                    'of simulated time: laser off', throttle_duration_sec=2.0)
-            elif now - self.laser_requested_at >= WATCHDOG_FRAMES:
-                self.laser_requested = False
-        self.laser_lit = self.laser_requested and armed
-        return self.laser_lit
+        self.laser.request(msg.data, self.frames)
 
     # ---- frames -------------------------------------------------------------------------
     def _tick(self):
-        self.frame = self.world.step(self.targets, self.laser_on())
+        trips = self.laser.watchdog_trips
+        self.frame = self.world.step(self.targets, self.laser.next_frame(self.frames))
+        if self.laser.watchdog_trips > trips:
+            self.get_logger().warning(
+                f'no valid /rlp/joint_command for {WATCHDOG_FRAMES * FRAME_S * 1000:.0f} ms '
+                'of simulated time: laser off', throttle_duration_sec=2.0)
         self.frames += 1
-        stamp = self.get_clock().now().to_msg()
-        img = self.frame.image
-        msg = Image()
-        msg.header.stamp = stamp
-        msg.header.frame_id = 'camera'
-        msg.height, msg.width = img.shape[:2]
-        msg.encoding = 'rgb8'
-        msg.is_bigendian = 0
-        msg.step = msg.width * 3
-        msg.data = array.array('B', img.tobytes())     # what rclpy stores: no per-element check
-        self.image_pub.publish(msg)
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = list(K.JOINT_NAMES)
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=T.CAMERA_FRAME)
+        self.image_pub.publish(encode(self.frame.image, header))
+        js = JointState(header=Header(stamp=header.stamp), name=list(K.JOINT_NAMES))
         js.position = [float(v) for v in self.frame.joints]
         js.velocity = [float(v) for v in self.frame.velocities]
         self.joint_pub.publish(js)
@@ -249,21 +177,6 @@ class SimNode(Node):
             self.world.close()
             self.world = None
         super().destroy_node()
-
-
-def command_targets(names, positions):
-    """(pan, tilt) of a /rlp/joint_command, as the driver reads one; ValueError says why not."""
-    if names:
-        if len(names) != len(positions) or len(set(names)) != len(names):
-            raise ValueError(f'{len(names)} names (distinct?) but {len(positions)} positions')
-        if set(names) != set(K.JOINT_NAMES):
-            raise ValueError(f'joint names must be {list(K.JOINT_NAMES)}, got {names}')
-        positions = [positions[names.index(n)] for n in K.JOINT_NAMES]
-    elif len(positions) != len(K.JOINT_NAMES):
-        raise ValueError(f'{len(positions)} positions without names, expected {len(K.JOINT_NAMES)}')
-    if not all(math.isfinite(v) for v in positions):
-        raise ValueError(f'non-finite position in {positions}')
-    return positions
 
 
 def main(args=None):

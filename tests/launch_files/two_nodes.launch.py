@@ -1,4 +1,5 @@
-"""Talker and listener, with a launch argument for the talker's `rate` and a remapping of both."""
+"""Talker and listener (package `chatter`: test_cli_support.chatter_env), with a launch
+argument for the talker's `rate` and a remapping of both."""
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, LogInfo
 from launch.substitutions import LaunchConfiguration
@@ -13,8 +14,8 @@ def generate_launch_description():
         DeclareLaunchArgument('topic', default_value='/chatter_remapped',
                               description='Topic the two nodes talk on'),
         LogInfo(msg=['talker rate: ', rate, ' Hz on ', topic]),
-        Node(package='rlp_sim_pkg', executable='talker', name='talker',
+        Node(package='chatter', executable='talker', name='talker',
              parameters=[{'rate': rate}], remappings=[('chatter', topic)], output='screen'),
-        Node(package='rlp_perception_pkg', executable='listener', name='listener',
+        Node(package='chatter', executable='listener', name='listener',
              remappings=[('chatter', topic)], output='screen', emulate_tty=True),
     ])

@@ -1,17 +1,17 @@
-"""Joint command checks and the per-reason log throttle of driver_node, without ROS traffic."""
+"""The joint-command check that sim_node and driver_node share, without ROS traffic."""
 import math
-import pathlib
-import sys
 
 import pytest
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_driver_pkg'))
-
-from rlp_driver_pkg.commands import BadCommand, joint_targets  # noqa: E402
-from rlp_driver_pkg.driver_node import ThrottledLog  # noqa: E402
+from rlp_description import kinematics as K
+from rlp_description.commands import BadCommand, joint_targets
 
 NAMES = ['pan_joint', 'tilt_joint']
 LIMITS = [(-math.pi / 2, math.pi / 2), (-math.pi / 3, math.pi / 4)]
+
+
+def test_the_robots_joints_and_limits_are_these():
+    assert list(K.JOINT_NAMES) == NAMES and [tuple(lim) for lim in K.JOINT_LIMITS] == LIMITS
 
 
 def test_in_range_by_name_in_any_order():
@@ -42,23 +42,6 @@ def test_malformed_rejected_with_reason():
         joint_targets(NAMES, [0.0], NAMES, LIMITS)
     with pytest.raises(BadCommand, match='3 positions without names'):
         joint_targets([], [0.0, 0.0, 0.0], NAMES, LIMITS)
+    with pytest.raises(BadCommand, match='a joint named twice'):
+        joint_targets(['pan_joint', 'tilt_joint', 'pan_joint'], [0.0, 0.1, 0.2], NAMES, LIMITS)
 
-
-class FakeLogger:
-    def __init__(self):
-        self.lines = []
-
-    def warning(self, message):
-        self.lines.append(message)
-
-
-def test_throttled_log_is_per_reason_and_counts_the_rest():
-    logger = FakeLogger()
-    log = ThrottledLog(logger, period=60.0)
-    for _ in range(100):
-        log.warning('nan', 'joint command rejected')
-        log.warning('clamp', 'joint command clamped')
-    assert logger.lines == ['joint command rejected', 'joint command clamped']
-    log._last['nan'] = -math.inf                        # the period has passed
-    log.warning('nan', 'joint command rejected')
-    assert logger.lines[-1] == 'joint command rejected (99 more since the last report)'

@@ -8,13 +8,12 @@ Vectorized: every function takes arrays of any (matching) leading shape.
 """
 import numpy as np
 
-from .geometry import rot_z
-
 TILT_HEIGHT = 0.119                      # m, the paper's d1
 PAN_LIMITS = (-np.pi / 2, np.pi / 2)     # rad
 TILT_LIMITS = (-np.pi / 3, np.pi / 4)    # rad
 VELOCITY_LIMIT = 5.0                     # rad/s, both joints (URDF <limit velocity>)
 JOINT_NAMES = ('pan_joint', 'tilt_joint')
+JOINT_LIMITS = (PAN_LIMITS, TILT_LIMITS)   # (min, max) per joint, in JOINT_NAMES order
 
 TILT_ORIGIN = np.array([0.0, 0.0, TILT_HEIGHT])
 
@@ -56,13 +55,6 @@ def clip_to_limits(pan, tilt):
     return (np.clip(pan, *PAN_LIMITS), np.clip(tilt, *TILT_LIMITS))
 
 
-def base_to_world(points, base_position, base_yaw):
-    """Points (..., 3) in rlp_base -> world, for a base at `base_position` turned by yaw."""
-    r = rot_z(base_yaw)
-    return np.einsum('...ij,...j->...i', r, np.asarray(points, float)) + base_position
-
-
-def world_to_base(points, base_position, base_yaw):
-    """Points (..., 3) in the world -> rlp_base."""
-    r = rot_z(base_yaw)
-    return np.einsum('...ji,...j->...i', r, np.asarray(points, float) - base_position)
+def aim(target):
+    """Joint targets (..., 2) = (pan, tilt) that aim the beam at `target` (..., 3), clamped."""
+    return np.stack(clip_to_limits(*inverse(target)), axis=-1)

@@ -1,4 +1,4 @@
-"""Analytic FK/IK of the RLP against itself and against pybullet's link frames."""
+"""Analytic FK/IK of the RLP (rlp_description) against itself and against pybullet's link frames."""
 import pathlib
 import sys
 
@@ -8,8 +8,8 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'rlp_sim_pkg'))
 
-from rlp_sim_pkg import kinematics as K  # noqa: E402
-from rlp_sim_pkg.geometry import ray_plane  # noqa: E402
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_sim_pkg.geometry import base_to_world, ray_plane, world_to_base  # noqa: E402
 from rlp_sim_pkg.robot import Robot  # noqa: E402
 
 
@@ -42,10 +42,10 @@ def test_pybullet_beam_equals_analytic_fk(client):
     for pan, tilt in zip(pans, tilts):
         robot.reset_joints(pan, tilt)
         origin, direction = robot.beam()
-        expect = K.base_to_world(K.beam_direction(pan, tilt), np.zeros(3), robot.yaw)
+        expect = base_to_world(K.beam_direction(pan, tilt), np.zeros(3), robot.yaw)
         angle = np.arccos(np.clip(direction @ expect, -1, 1))
         assert angle < 1e-6
-        assert np.allclose(origin, K.base_to_world(K.TILT_ORIGIN, robot.position, robot.yaw),
+        assert np.allclose(origin, base_to_world(K.TILT_ORIGIN, robot.position, robot.yaw),
                            atol=1e-9)
 
 
@@ -71,7 +71,7 @@ def test_pybullet_beam_from_ik_hits_reachable_targets(client):
     while hits < 200:
         # targets on a board-like plane in front of the robot, in the world
         target = np.array([rng.uniform(0.6, 1.0), rng.uniform(-0.4, 0.4), rng.uniform(-0.2, 0.5)])
-        pan, tilt = K.inverse(K.world_to_base(target, robot.position, robot.yaw))
+        pan, tilt = K.inverse(world_to_base(target, robot.position, robot.yaw))
         if not K.within_limits(pan, tilt):
             continue
         robot.reset_joints(pan, tilt)
@@ -87,6 +87,13 @@ def test_vectorized_shapes_and_limits():
     assert K.beam_direction(np.zeros(7), 0.0).shape == (7, 3)
     assert K.within_limits(0.0, 0.0) and not K.within_limits(0.0, 1.0)
     assert K.clip_to_limits(3.0, -3.0) == (K.PAN_LIMITS[1], K.TILT_LIMITS[0])
+
+
+def test_aim_is_ik_clamped_into_the_limits():
+    points = np.array([[0.8, 0.1, 0.2], [0.1, -5.0, -3.0]])
+    pan, tilt = K.clip_to_limits(*K.inverse(points))
+    np.testing.assert_array_equal(K.aim(points), np.stack([pan, tilt], axis=-1))
+    assert K.within_limits(*K.aim(points).T).all()
     t, hit = ray_plane(np.zeros(3), np.array([1.0, 0, 0]), np.array([2.0, 0, 0]),
                        np.array([-1.0, 0, 0]))
     assert t == 2.0 and np.allclose(hit, [2, 0, 0])

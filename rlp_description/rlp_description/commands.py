@@ -1,6 +1,7 @@
-"""Checking joint commands before they go to the board (DESIGN.md section 8).
+"""Checking a /rlp/joint_command before it moves a joint (DESIGN.md section 8).
 
-Pure functions, no ROS: driver_node calls them and logs the reasons.
+One rule for the robot and the simulator: NaN, inf, missing or ambiguous joints are refused
+with a reason, values outside the limits are clamped. No ROS: the nodes log the reasons.
 """
 import math
 
@@ -21,6 +22,8 @@ def joint_targets(names, positions, joint_names, limits):
     if names:
         if len(names) != len(positions):
             raise BadCommand(f'{len(names)} names but {len(positions)} positions')
+        if len(set(names)) != len(names):
+            raise BadCommand(f'a joint named twice in {", ".join(names)}')
         by_name = dict(zip(names, positions))
         missing = [n for n in joint_names if n not in by_name]
         if missing:
