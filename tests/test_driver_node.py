@@ -9,9 +9,7 @@ import pathlib
 import signal
 import subprocess
 import sys
-import threading
 import time
-import tty
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -26,12 +24,13 @@ from rclpy_helpers import spin_until
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))
 
-from rlp_driver_pkg import protocol as P  # noqa: E402
 from rlp_description.qos import EPISODE_QOS  # noqa: E402
+from rlp_driver_pkg import protocol as P  # noqa: E402
 from rlp_driver_pkg.board_link import DOWN, UP  # noqa: E402
 from rlp_driver_pkg.driver_node import DriverNode  # noqa: E402
 from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
 from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
+from scripted_board import ScriptedBoard  # noqa: E402
 
 NAMES = ['pan_joint', 'tilt_joint']
 
@@ -303,50 +302,6 @@ def test_a_lost_laser_off_is_resent_until_the_board_agrees(context, executor, wa
             probe.spin_commanding(lambda: not watched_board.laser, 10.0, [0.0, 0.0])
         assert line.frames_dropped == 6                  # every first LASER off was lost
         assert driver.board.gate.resends >= 6 and driver.board.gate.trips == 0   # resent, not timed out
-
-
-class ScriptedBoard:
-    """A pty peer speaking the protocol from Python: answers HELLO as a board of protocol
-    `version` would and, once greeted, sends TELEMETRY with `positions` and `laser` every
-    20 ms; `received` lists the messages it got."""
-
-    def __init__(self, version=P.PROTOCOL_VERSION, positions=None, laser=False):
-        self.version, self.positions, self.laser = version, positions, laser
-        self.received = []
-        self.master, self.slave = os.openpty()
-        tty.setraw(self.slave)
-        self.port = os.ttyname(self.slave)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _hello_reply(self):
-        if self.version != P.PROTOCOL_VERSION:
-            return P.encode_frame(P.Heartbeat(), 0, version=self.version)
-        limits = [P.JointLimit(-1.5, 1.5, 3.0), P.JointLimit(-1.0, 0.75, 3.0)]
-        return P.encode_frame(P.HelloReply(P.PROTOCOL_VERSION, (1, 1, 0), 20, 200, limits), 0)
-
-    def _run(self):
-        import select
-        decoder = P.StreamDecoder()
-        greeted, seq = False, 1
-        while not self._stop.is_set():
-            if select.select([self.master], [], [], 0.02)[0]:
-                for frame in decoder.feed(os.read(self.master, 1024)):
-                    self.received.append(frame.message)
-                    if frame.type == P.HELLO:
-                        os.write(self.master, self._hello_reply())
-                        greeted = True
-            if greeted and self.positions is not None:
-                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), self.laser, 0, 0)
-                os.write(self.master, P.encode_frame(t, seq % 256))
-                seq += 1
-
-    def stop(self):
-        self._stop.set()
-        self._thread.join(2.0)
-        os.close(self.master)
-        os.close(self.slave)
 
 
 def test_a_board_laser_stuck_on_is_an_error_and_joint_targets_are_withheld(context, executor):
