@@ -3,10 +3,10 @@ package in the tests of the ros2 command and launch (installed by test_cli_suppo
 as package `chatter`; the project ships no such nodes)."""
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
+
+from rlp_description.node_main import run
 
 
 class Talker(Node):
@@ -35,19 +35,5 @@ class Listener(Node):
         self.get_logger().info(f'I heard: "{msg.data}"')
 
 
-def main(node_class, args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = node_class()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
 if __name__ == '__main__':
-    main({'talker': Talker, 'listener': Listener}[sys.argv[1]])
+    sys.exit(run({'talker': Talker, 'listener': Listener}[sys.argv[1]]))

@@ -1,8 +1,8 @@
-"""What the sim and hardware launch files share: the DDS default and policy_node."""
+"""What the sim and hardware launch files share: the DDS default, arguments, policy_node."""
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch.actions import SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -28,3 +28,7 @@ def policy_node(context):
     params = {name: value for name, value in params.items() if value}
     return [Node(package='rlp_policy_pkg', executable='policy_node', name='policy_node',
                  parameters=[params] if params else [], output='screen')]
+
+
+def argument(name, default, description):
+    return DeclareLaunchArgument(name, default_value=default, description=description)

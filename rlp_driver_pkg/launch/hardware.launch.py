@@ -11,27 +11,24 @@ policy:= and model:= left empty keep policy_node's defaults. This file only name
 executables: rlp_driver_pkg gains no dependency on the perception or policy packages.
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from rlp_description.launch_common import localhost_dds, policy_node
+from rlp_description.launch_common import argument, localhost_dds, policy_node
 
 
 def generate_launch_description():
-    def arg(name, default, description):
-        return DeclareLaunchArgument(name, default_value=default, description=description)
-
     return LaunchDescription([
         *localhost_dds(),
-        arg('port', '/dev/ttyUSB0', "the board's serial port (or the emulator's pty)"),
-        arg('baud', '115200', 'serial baud rate'),
-        arg('camera', '0', 'camera index, /dev/videoN, a video file or frames/%04d.png'),
-        arg('rate', '20.0', 'camera frames per second'),
-        arg('loop', 'false', 'replay a video file when it ends'),
-        arg('policy', '', "rl | servo (empty: policy_node's default, rl)"),
-        arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
+        argument('port', '/dev/ttyUSB0', "the board's serial port (or the emulator's pty)"),
+        argument('baud', '115200', 'serial baud rate'),
+        argument('camera', '0', 'camera index, /dev/videoN, a video file or frames/%04d.png'),
+        argument('rate', '20.0', 'camera frames per second'),
+        argument('loop', 'false', 'replay a video file when it ends'),
+        argument('policy', '', "rl | servo (empty: policy_node's default, rl)"),
+        argument('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         Node(package='rlp_driver_pkg', executable='driver_node', name='driver_node',
              output='screen', parameters=[{
                  'port': ParameterValue(LaunchConfiguration('port'), value_type=str),

@@ -10,15 +10,14 @@ every reopen_s; a file that ends is replayed when `loop` is true, else the node 
 import sys
 
 import cv2
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from rlp_description import topics as T
 from rlp_description.image_msgs import IMAGE_SIZE, encode
+from rlp_description.node_main import run
 from rlp_description.qos import SENSOR_QOS
 
 
@@ -116,22 +115,7 @@ class CameraNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = CameraNode()
-        except ValueError as e:       # a bad parameter: one clear line, not a traceback
-            print(f'camera_node: {e}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(CameraNode, args, error_prefix='camera_node: ')
 
 
 if __name__ == '__main__':

@@ -16,9 +16,7 @@ messages into its calls and its results into messages.
 import sys
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
@@ -26,6 +24,7 @@ from std_srvs.srv import Trigger
 
 from rlp_description import kinematics as K
 from rlp_description import topics as T
+from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS
 
 from .board_link import BoardConnection
@@ -111,22 +110,7 @@ class DriverNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = DriverNode()
-        except ValueError as e:       # a bad parameter: one clear line, not a traceback
-            print(f'driver_node: {e}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(DriverNode, args, error_prefix='driver_node: ')
 
 
 if __name__ == '__main__':

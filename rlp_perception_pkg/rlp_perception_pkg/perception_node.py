@@ -24,9 +24,7 @@ good frame is processed as usual.
 import dataclasses
 import sys
 
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32, Header
@@ -34,6 +32,7 @@ from std_msgs.msg import Float32, Header
 from rlp_description import image_msgs
 from rlp_description import topics as T
 from rlp_description.episodes import EpisodeFollower, FutureEpisode
+from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
 
 from .metrics import remaining_ratio
@@ -114,22 +113,7 @@ class PerceptionNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = PerceptionNode()
-        except ValueError as bad:       # a bad parameter: one clear line, not a traceback
-            print(f'perception_node: {bad}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(PerceptionNode, args, error_prefix='perception_node: ')
 
 
 if __name__ == '__main__':

@@ -31,9 +31,7 @@ import collections
 import sys
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Header
@@ -42,6 +40,7 @@ from std_srvs.srv import Trigger
 from rlp_description import kinematics as K
 from rlp_description import topics as T
 from rlp_description.episodes import EpisodeFollower, FutureEpisode
+from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS
 from rlp_description.stamps import stamp_ns
 
@@ -182,22 +181,7 @@ class PolicyNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = PolicyNode()
-        except ValueError as e:       # a bad parameter: one clear line, not a traceback
-            print(f'policy_node: error: {e}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(PolicyNode, args, error_prefix='policy_node: error: ')
 
 
 if __name__ == '__main__':

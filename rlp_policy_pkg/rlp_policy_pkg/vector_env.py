@@ -46,7 +46,7 @@ from rlp_description import kinematics as K
 from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_perception_pkg.prr import BatchPRR
 from rlp_perception_pkg.reward import SPRReward, reward_params
-from rlp_sim_pkg.batched_world import BatchedWorld
+from rlp_sim_pkg.batched_world import BatchedWorld, per_env
 from rlp_sim_pkg.patterns import LEARNED
 from rlp_sim_pkg.state import STATE_DIM
 
@@ -59,16 +59,6 @@ TAU_MODES = ('fixed', 'policy')
 
 def sigmoid(x):
     return 1.0 / (1.0 + np.exp(-np.asarray(x, np.float64)))
-
-
-def _per_env(value, n, name):
-    """A scalar/string for all n envs, or a sequence of n values."""
-    if value is None or isinstance(value, str) or np.ndim(value) == 0:
-        return [value] * n
-    value = list(value)
-    if len(value) != n:
-        raise ValueError(f'{name}: expected {n} values, got {len(value)}')
-    return value
 
 
 class SPRVectorEnv:
@@ -126,9 +116,9 @@ class SPRVectorEnv:
             self._seed(seed)
         options = options or {}
         n = self.num_envs
-        pats = _per_env(options.get('patterns', options.get('pattern')), n, 'patterns')
-        seeds = _per_env(options.get('seeds', options.get('seed')), n, 'seeds')
-        taus = _per_env(options.get('tau'), n, 'tau')
+        pats = per_env(options.get('patterns', options.get('pattern')), n, 'patterns')
+        seeds = per_env(options.get('seeds', options.get('seed')), n, 'seeds')
+        taus = per_env(options.get('tau'), n, 'tau')
         self._forced = list(zip(pats, seeds, taus))
         self.finished[:] = False
         ids = np.arange(n)

@@ -8,12 +8,12 @@ runs the training-free baseline). This file only names executables: rlp_sim_pkg 
 dependency on the perception or policy packages (which depend on it).
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from rlp_description.launch_common import localhost_dds, policy_node
+from rlp_description.launch_common import argument, localhost_dds, policy_node
 
 
 def check_arguments(context):
@@ -33,18 +33,15 @@ def check_arguments(context):
 
 
 def generate_launch_description():
-    def arg(name, default, description):
-        return DeclareLaunchArgument(name, default_value=default, description=description)
-
     return LaunchDescription([
         *localhost_dds(),
-        arg('pattern', 'circle', 'pattern name, superformula:m=..,n1=.. or a PNG path'),
-        arg('tau', '0.0', 'randomization level in [0, 1]'),
-        arg('seed', '0', 'seed of the first episode (then +1 per episode)'),
-        arg('renderer', 'pybullet', 'pybullet | fast'),
-        arg('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
-        arg('policy', '', "rl | servo (empty: policy_node's default, rl)"),
-        arg('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
+        argument('pattern', 'circle', 'pattern name, superformula:m=..,n1=.. or a PNG path'),
+        argument('tau', '0.0', 'randomization level in [0, 1]'),
+        argument('seed', '0', 'seed of the first episode (then +1 per episode)'),
+        argument('renderer', 'pybullet', 'pybullet | fast'),
+        argument('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
+        argument('policy', '', "rl | servo (empty: policy_node's default, rl)"),
+        argument('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         OpaqueFunction(function=check_arguments),
         Node(package='rlp_sim_pkg', executable='sim_node', name='sim_node', output='screen',
              parameters=[{

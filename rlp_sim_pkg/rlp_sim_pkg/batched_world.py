@@ -41,7 +41,8 @@ class BatchStep:
     index: np.ndarray        # (N,) frame number within each episode
 
 
-def _per_env(value, n, name):
+def per_env(value, n, name):
+    """A scalar, string or pattern (None too) for all n envs, or a sequence of n values."""
     if isinstance(value, (str, P.Pattern)) or np.ndim(value) == 0:
         return [value] * n
     value = list(value)
@@ -91,9 +92,9 @@ class BatchedWorld:
     def reset(self, seeds, taus=0.0, patterns='circle', indices=None):
         """Reset the worlds in `indices` (default all) with per-world seeds, taus, patterns."""
         indices = list(range(self.n)) if indices is None else [int(i) for i in indices]
-        seeds = _per_env(seeds, len(indices), 'seeds')
-        taus = _per_env(taus, len(indices), 'taus')
-        patterns = _per_env(patterns, len(indices), 'patterns')
+        seeds = per_env(seeds, len(indices), 'seeds')
+        taus = per_env(taus, len(indices), 'taus')
+        patterns = per_env(patterns, len(indices), 'patterns')
         for i, seed, tau, pat in zip(indices, seeds, taus, patterns):
             self._reset_one(i, int(seed), float(tau), pat)
         return self._output()

@@ -24,9 +24,7 @@ applies at once.
 import sys
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Header
@@ -36,6 +34,7 @@ from rlp_description import kinematics as K
 from rlp_description import topics as T
 from rlp_description.commands import BadCommand, joint_targets
 from rlp_description.image_msgs import encode
+from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
 
 from .node_params import DEFAULTS, check_parameter, load_pattern
@@ -180,22 +179,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = SimNode()
-        except ValueError as e:       # a bad parameter: one clear line, not a traceback
-            print(f'sim_node: error: {e}', file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(SimNode, args, error_prefix='sim_node: error: ')
 
 
 if __name__ == '__main__':

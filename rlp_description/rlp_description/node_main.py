@@ -1,0 +1,27 @@
+"""The main() of every node, as in ros2/demos (jazzy), plus one rule of the graph: a bad
+parameter (the node's constructor raises ValueError) is one line on stderr and exit code 2,
+not a traceback."""
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+
+def run(node_class, args=None, error_prefix=''):
+    """Spins one node_class() until Ctrl-C or shutdown; returns the exit code."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = node_class()
+        except ValueError as e:
+            print(f'{error_prefix}{e}', file=sys.stderr)
+            return 2
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
