@@ -1,8 +1,9 @@
-"""What the sim and hardware launch files share: the DDS default, arguments, policy_node."""
+"""What the sim and hardware launch files share: the DDS default, and perception_node plus
+policy_node, the half of the graph that is the same on both."""
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch.actions import DeclareLaunchArgument, SetEnvironmentVariable
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -32,3 +33,14 @@ def policy_node(context):
 
 def argument(name, default, description):
     return DeclareLaunchArgument(name, default_value=default, description=description)
+
+
+def tracing_nodes():
+    """The policy:= and model:= arguments, perception_node and policy_node."""
+    return [
+        argument('policy', '', "rl | servo (empty: policy_node's default, rl)"),
+        argument('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
+        Node(package='rlp_perception_pkg', executable='perception_node',
+             name='perception_node', output='screen'),
+        OpaqueFunction(function=policy_node),
+    ]

@@ -11,12 +11,11 @@ policy:= and model:= left empty keep policy_node's defaults. This file only name
 executables: rlp_driver_pkg gains no dependency on the perception or policy packages.
 """
 from launch import LaunchDescription
-from launch.actions import OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from rlp_description.launch_common import argument, localhost_dds, policy_node
+from rlp_description.launch_common import argument, localhost_dds, tracing_nodes
 
 
 def generate_launch_description():
@@ -27,8 +26,6 @@ def generate_launch_description():
         argument('camera', '0', 'camera index, /dev/videoN, a video file or frames/%04d.png'),
         argument('rate', '20.0', 'camera frames per second'),
         argument('loop', 'false', 'replay a video file when it ends'),
-        argument('policy', '', "rl | servo (empty: policy_node's default, rl)"),
-        argument('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         Node(package='rlp_driver_pkg', executable='driver_node', name='driver_node',
              output='screen', parameters=[{
                  'port': ParameterValue(LaunchConfiguration('port'), value_type=str),
@@ -40,7 +37,5 @@ def generate_launch_description():
                  'rate_hz': ParameterValue(LaunchConfiguration('rate'), value_type=float),
                  'loop': ParameterValue(LaunchConfiguration('loop'), value_type=bool),
              }]),
-        Node(package='rlp_perception_pkg', executable='perception_node',
-             name='perception_node', output='screen'),
-        OpaqueFunction(function=policy_node),
+        *tracing_nodes(),
     ])

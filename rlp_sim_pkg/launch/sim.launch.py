@@ -13,7 +13,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from rlp_description.launch_common import argument, localhost_dds, policy_node
+from rlp_description.launch_common import argument, localhost_dds, tracing_nodes
 
 
 def check_arguments(context):
@@ -40,8 +40,6 @@ def generate_launch_description():
         argument('seed', '0', 'seed of the first episode (then +1 per episode)'),
         argument('renderer', 'pybullet', 'pybullet | fast'),
         argument('rate', '20.0', 'camera frames per wall-clock second (20 = real time)'),
-        argument('policy', '', "rl | servo (empty: policy_node's default, rl)"),
-        argument('model', '', 'checkpoint path for policy:=rl (empty: the shipped model)'),
         OpaqueFunction(function=check_arguments),
         Node(package='rlp_sim_pkg', executable='sim_node', name='sim_node', output='screen',
              parameters=[{
@@ -51,7 +49,5 @@ def generate_launch_description():
                  'renderer': ParameterValue(LaunchConfiguration('renderer'), value_type=str),
                  'rate': ParameterValue(LaunchConfiguration('rate'), value_type=float),
              }]),
-        Node(package='rlp_perception_pkg', executable='perception_node',
-             name='perception_node', output='screen'),
-        OpaqueFunction(function=policy_node),
+        *tracing_nodes(),
     ])
