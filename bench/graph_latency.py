@@ -27,10 +27,11 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Image, JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
+from rlp_description import topics as T  # noqa: E402
+from rlp_description.qos import SENSOR_QOS  # noqa: E402
 from rlp_policy_pkg.demo import stop  # noqa: E402
 
 NODES = ('sim_node', 'perception_node', 'policy_node')
@@ -45,11 +46,10 @@ class Meter(Node):
         super().__init__('graph_latency_meter')
         self.measuring = False
         self.arrivals = {'camera': {}, 'prr': {}, 'command': {}}
-        self.create_subscription(Image, '/camera/image_raw', self.stage('camera'),
-                                 qos_profile_sensor_data)
-        self.create_subscription(Image, '/prr/image', self.stage('prr'), 50)
-        self.create_subscription(JointState, '/rlp/joint_command', self.stage('command'), 50)
-        self.start_client = self.create_client(Trigger, '/rlp/start')
+        self.create_subscription(Image, T.CAMERA_IMAGE, self.stage('camera'), SENSOR_QOS)
+        self.create_subscription(Image, T.PRR_IMAGE, self.stage('prr'), 50)
+        self.create_subscription(JointState, T.JOINT_COMMAND, self.stage('command'), 50)
+        self.start_client = self.create_client(Trigger, T.START)
 
     def stage(self, name):
         def on_message(msg):
@@ -113,8 +113,8 @@ def main():
         executor = SingleThreadedExecutor()
         executor.add_node(meter)
         spin_until(executor, lambda: meter.start_client.service_is_ready()
-                   and meter.count_publishers('/rlp/joint_command') >= 1
-                   and meter.count_publishers('/prr/image') >= 1, 60, 'the graph')
+                   and meter.count_publishers(T.JOINT_COMMAND) >= 1
+                   and meter.count_publishers(T.PRR_IMAGE) >= 1, 60, 'the graph')
         spin_until(executor, lambda: len(node_processes(launch)) == len(NODES), 10,
                    'the node processes')
         procs = node_processes(launch)

@@ -31,6 +31,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Bool  # noqa: E402
 
+from rlp_description import kinematics as K  # noqa: E402
+from rlp_description import topics as T  # noqa: E402
 from rlp_driver_pkg import protocol as P  # noqa: E402
 from rlp_driver_pkg.board_link import UP  # noqa: E402
 from rlp_driver_pkg.driver_node import DriverNode  # noqa: E402
@@ -38,7 +40,7 @@ from rlp_driver_pkg.emulator import BoardEmulator  # noqa: E402
 from rlp_driver_pkg.fault_proxy import FaultyLine  # noqa: E402
 
 CASES = ('laser_false', 'laser_false_lost', 'commands_stop', 'nan_command')
-NAMES = ['pan_joint', 'tilt_joint']
+NAMES = list(K.JOINT_NAMES)
 
 
 class Bench:
@@ -49,8 +51,8 @@ class Bench:
         self.driver = DriverNode(context=context, parameter_overrides=[
             Parameter('port', value=line.port), Parameter('handshake_timeout_s', value=0.6)])
         self.probe = Node('laser_bench_probe', context=context)
-        self.cmd = self.probe.create_publisher(JointState, '/rlp/joint_command', 10)
-        self.laser = self.probe.create_publisher(Bool, '/rlp/laser', 10)
+        self.cmd = self.probe.create_publisher(JointState, T.JOINT_COMMAND, 10)
+        self.laser = self.probe.create_publisher(Bool, T.LASER, 10)
         for node in (self.driver, self.probe):
             self.executor.add_node(node)
 

@@ -5,6 +5,10 @@ with a reason, values outside the limits are clamped. No ROS: the nodes log the 
 """
 import math
 
+# The laser safety rule (docs/safety.md): lit only while valid joint commands keep arriving
+# within this period; 50 ms inside the 250 ms of DESIGN.md section 8.
+WATCHDOG_S = 0.2
+
 
 class BadCommand(ValueError):
     """A command that must not reach the board; the message says why."""

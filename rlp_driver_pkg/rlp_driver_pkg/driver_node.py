@@ -24,11 +24,11 @@ from std_srvs.srv import Trigger
 
 from rlp_description import kinematics as K
 from rlp_description import topics as T
+from rlp_description.commands import WATCHDOG_S
 from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS
 
 from .board_link import BoardConnection
-from .laser_gate import WATCHDOG_S
 from .serial_link import BoardLink
 
 

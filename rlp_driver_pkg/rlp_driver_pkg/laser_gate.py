@@ -14,7 +14,8 @@ targets, so the board's own watchdog switches the beam off, until the board repo
 """
 import math
 
-WATCHDOG_S = 0.2          # 50 ms inside the 250 ms rule of DESIGN.md section 8
+from rlp_description.commands import WATCHDOG_S
+
 RESEND_S = 0.04           # two telemetry periods: time for a LASER frame to show in telemetry
 MISMATCH_S = 0.5
 

@@ -7,8 +7,10 @@ the request until a new one follows fresh commands. No ROS: sim_node calls it.
 """
 import math
 
+from rlp_description.commands import WATCHDOG_S
+
 FRAME_S = 0.05           # simulated time per frame (20 Hz control)
-WATCHDOG_FRAMES = 4
+WATCHDOG_FRAMES = round(WATCHDOG_S / FRAME_S)      # 4
 
 
 class SimLaser:
