@@ -4,7 +4,9 @@ The publisher (sim_node or driver_node, on /rlp/start) stamps the header when th
 is ready and numbers episodes in frame_id; frames stamped before that stamp show the old
 scene. A stamp far in the future would make every frame look old, so it is refused.
 """
-from .stamps import EPISODE_MAX_AHEAD_S, seconds_ahead, stamp_ns
+from .stamps import seconds_ahead, stamp_ns
+
+EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
 
 
 class FutureEpisode(ValueError):

@@ -1,7 +1,5 @@
 """builtin_interfaces/Time stamps as integer nanoseconds, the unit nodes compare them in."""
 
-EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
-
 
 def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec

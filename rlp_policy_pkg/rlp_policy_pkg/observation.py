@@ -16,7 +16,8 @@ def unfit_image(msg):
     if (msg.width, msg.height) != (IMAGE_SIZE, IMAGE_SIZE):
         return f'size: {msg.width} x {msg.height}, expected {IMAGE_SIZE} x {IMAGE_SIZE}'
     if msg.step != 3 * IMAGE_SIZE or len(msg.data) != 3 * IMAGE_SIZE * IMAGE_SIZE:
-        return f'data: step {msg.step} and {len(msg.data)} bytes do not fit 96 x 96 rgb8'
+        return (f'data: step {msg.step} and {len(msg.data)} bytes do not fit '
+                f'{IMAGE_SIZE} x {IMAGE_SIZE} rgb8')
     return None
 
 

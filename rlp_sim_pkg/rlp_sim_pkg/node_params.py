@@ -1,9 +1,11 @@
 """sim_node's parameters: defaults and checks, without ROS (sim.launch.py checks with them too)."""
+from rlp_description.image_msgs import IMAGE_SIZE
+
 from . import patterns as P
 from .world import RENDERERS
 
-DEFAULTS = dict(pattern='circle', tau=0.0, seed=0, rate=20.0, image_width=96,
-                image_height=96, renderer='pybullet')
+DEFAULTS = dict(pattern='circle', tau=0.0, seed=0, rate=20.0, image_width=IMAGE_SIZE,
+                image_height=IMAGE_SIZE, renderer='pybullet')
 MAX_IMAGE_SIDE = 1024
 MIN_RATE, MAX_RATE = 0.1, 1000.0       # frames per wall-clock second
 

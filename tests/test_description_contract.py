@@ -1,0 +1,64 @@
+"""The rest of rlp_description, without ROS traffic: stamps, /rlp/episode following, QoS,
+image messages, the URDF and what the launch files share."""
+import os
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from std_msgs.msg import Header
+
+from rlp_description import image_msgs, topics
+from rlp_description.episodes import EPISODE_MAX_AHEAD_S, EpisodeFollower, FutureEpisode
+from rlp_description.qos import EPISODE_QOS, SENSOR_QOS
+from rlp_description.stamps import seconds_ahead, stamp_ns
+from rlp_description.urdf import urdf_path
+
+NOW_NS = 1_700_000_000 * 10**9
+
+
+def episode(number, ns):
+    return Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=str(number))
+
+
+def test_stamps_are_nanoseconds():
+    assert stamp_ns(Time(sec=3, nanosec=7)) == 3_000_000_007
+    assert seconds_ahead(Time(sec=12), 10 * 10**9) == 2.0
+
+
+def test_a_new_frame_id_starts_an_episode_and_older_frames_are_stale():
+    follower = EpisodeFollower()
+    assert not follower.is_stale(Time(sec=0))            # no episode yet: nothing is stale
+    assert follower.update(episode(1, NOW_NS), NOW_NS)
+    assert not follower.update(episode(1, NOW_NS), NOW_NS)     # the same one again (latched)
+    assert follower.is_stale(episode(0, NOW_NS - 1).stamp)
+    assert not follower.is_stale(episode(0, NOW_NS).stamp)
+    assert follower.update(episode(2, NOW_NS + 10**9), NOW_NS) and follower.episode_id == '2'
+
+
+def test_an_episode_stamped_far_ahead_is_refused_with_the_reason():
+    follower = EpisodeFollower()
+    ahead = NOW_NS + int((EPISODE_MAX_AHEAD_S + 1) * 1e9)
+    with pytest.raises(FutureEpisode, match=r"ignored /rlp/episode '7': stamped 6.0 s ahead"):
+        follower.update(episode(7, ahead), NOW_NS)
+    assert follower.episode_id is None
+
+
+def test_the_episode_topic_is_latched_and_camera_frames_best_effort():
+    assert EPISODE_QOS.depth == 1 and EPISODE_QOS.reliability == ReliabilityPolicy.RELIABLE
+    assert EPISODE_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert SENSOR_QOS.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert topics.CAMERA_IMAGE == '/camera/image_raw' and topics.EPISODE == '/rlp/episode'
+
+
+def test_an_image_survives_encode_and_decode():
+    rgb = np.random.default_rng(0).integers(0, 256, (image_msgs.IMAGE_SIZE, 80, 3), np.uint8)
+    msg = image_msgs.encode(rgb, Header(frame_id=topics.CAMERA_FRAME))
+    assert (msg.encoding, msg.width, msg.height, msg.step) == ('rgb8', 80, 96, 240)
+    assert msg.header.frame_id == 'camera'
+    assert np.array_equal(image_msgs.decode(msg), rgb)
+
+
+def test_the_urdf_ships_with_the_package():
+    path = urdf_path()
+    assert os.path.isfile(path) and '<joint name="pan_joint"' in open(path).read()
