@@ -1,6 +1,8 @@
 """The rest of rlp_description, without ROS traffic: stamps, /rlp/episode following, QoS,
 image messages, the URDF and what the launch files share."""
+import ast
 import os
+import pathlib
 
 import numpy as np
 import pytest
@@ -62,3 +64,23 @@ def test_an_image_survives_encode_and_decode():
 def test_the_urdf_ships_with_the_package():
     path = urdf_path()
     assert os.path.isfile(path) and '<joint name="pan_joint"' in open(path).read()
+
+
+@pytest.mark.parametrize('package, allowed', [
+    ('rlp_description', set()),
+    ('rlp_sim_pkg', {'rlp_description'}),
+    ('rlp_perception_pkg', {'rlp_description'}),
+    ('rlp_driver_pkg', {'rlp_description'}),
+    ('rlp_policy_pkg', {'rlp_description', 'rlp_sim_pkg', 'rlp_perception_pkg'}),
+])
+def test_dependencies_point_one_way(package, allowed):
+    """Each package imports only the rlp packages below it (the launch files name
+    executables, which is no import)."""
+    root = pathlib.Path(__file__).resolve().parents[1] / package
+    imported = set()
+    for path in root.rglob('*.py'):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ''] if isinstance(node, ast.ImportFrom) and not node.level else []
+            imported |= {n.split('.')[0] for n in names if n.startswith('rlp_')}
+    assert imported - {package} <= allowed, (package, imported)
