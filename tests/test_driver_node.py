@@ -178,6 +178,8 @@ def test_laser_goes_off_after_commands_stop_though_laser_true_goes_on(context, e
     probe.spin_commanding(lambda: not watched_board.laser, 2.0, None, laser=True)
     off_at = watched_board.laser_events[-1][0]
     assert 0.2 <= off_at - stopped < 2.0, off_at - stopped
+    # The board's own 200 ms watchdog may act a poll before the driver's: both must trip.
+    probe.spin_commanding(lambda: driver.board.gate.trips >= 1, 2.0, None, laser=True)
     assert driver.board.gate.trips == 1
 
 
