@@ -25,6 +25,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'rlp_driver_pkg'))
 
 from rlp_description.qos import EPISODE_QOS  # noqa: E402
+from rlp_description.stamps import stamp_ns  # noqa: E402
 from rlp_driver_pkg import protocol as P  # noqa: E402
 from rlp_driver_pkg.board_link import DOWN, UP  # noqa: E402
 from rlp_driver_pkg.driver_node import DriverNode  # noqa: E402
@@ -368,7 +369,7 @@ def test_start_publishes_the_episode_number_and_stamp(context, executor, board):
         future = client.call_async(Trigger.Request())
         spin_until(executor, lambda: future.done() and len(episodes) == number)
         assert future.result().success and f'episode {number} started' in future.result().message
-        stamp = episodes[-1].stamp.sec * 1_000_000_000 + episodes[-1].stamp.nanosec
+        stamp = stamp_ns(episodes[-1].stamp)
         assert episodes[-1].frame_id == str(number) and stamp >= before
 
 
