@@ -34,20 +34,20 @@ from geometry_msgs.msg import PointStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32, Header
 from std_srvs.srv import Trigger
 
+from rlp_description.qos import EPISODE_QOS
+from rlp_description.stamps import stamp_ns
 from rlp_sim_pkg.patterns import parse_list
 
 from .bag_record import BagRecorder
 from .demo_report import slug, write_episode, write_summary
-from .demo_run import FRAMES, Demo, launch_graph, stamp_ns, stop
+from .demo_run import FRAMES, Demo, launch_graph, stop
 from .evaluation_figures import paper_label
 
-EPISODE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def build_parser():

@@ -15,9 +15,10 @@ no laser is seen.
 import gymnasium as gym
 import numpy as np
 
+from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_sim_pkg.patterns import LEARNED
 
-from .vector_env import IMAGE_SIZE, SPRVectorEnv
+from .vector_env import SPRVectorEnv
 
 
 class SPREnv(gym.Env):

@@ -44,15 +44,17 @@ coming tau step, which is how evaluation runs an SDC policy at a chosen tau).
 import numpy as np
 from gymnasium import spaces
 
+from rlp_description import kinematics as K
+from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_perception_pkg.prr import BatchPRR
 from rlp_perception_pkg.reward import SPRReward, reward_params
-from rlp_sim_pkg.batched_world import BatchedWorld
+from rlp_sim_pkg.batched_world import BatchedWorld, per_env
 from rlp_sim_pkg.patterns import LEARNED
 from rlp_sim_pkg.state import STATE_DIM
 
 # ETA and ACTION_CLIP are re-exported: the action's scale is part of the env's contract
-from .actions import ACTION_CLIP, ETA, IMAGE_SIZE  # noqa: F401
-from .actions import initial_target, integrate, joint_targets
+from .actions import ACTION_CLIP, ETA  # noqa: F401
+from .actions import initial_target, integrate
 
 TAU_MODES = ('fixed', 'policy')
 
@@ -73,16 +75,6 @@ def nearest_pixels(masks, points):
 
 def sigmoid(x):
     return 1.0 / (1.0 + np.exp(-np.asarray(x, np.float64)))
-
-
-def _per_env(value, n, name):
-    """A scalar/string for all n envs, or a sequence of n values."""
-    if value is None or isinstance(value, str) or np.ndim(value) == 0:
-        return [value] * n
-    value = list(value)
-    if len(value) != n:
-        raise ValueError(f'{name}: expected {n} values, got {len(value)}')
-    return value
 
 
 class SPRVectorEnv:
@@ -140,9 +132,9 @@ class SPRVectorEnv:
             self._seed(seed)
         options = options or {}
         n = self.num_envs
-        pats = _per_env(options.get('patterns', options.get('pattern')), n, 'patterns')
-        seeds = _per_env(options.get('seeds', options.get('seed')), n, 'seeds')
-        taus = _per_env(options.get('tau'), n, 'tau')
+        pats = per_env(options.get('patterns', options.get('pattern')), n, 'patterns')
+        seeds = per_env(options.get('seeds', options.get('seed')), n, 'seeds')
+        taus = per_env(options.get('tau'), n, 'tau')
         self._forced = list(zip(pats, seeds, taus))
         self.finished[:] = False
         ids = np.arange(n)
@@ -167,7 +159,7 @@ class SPRVectorEnv:
 
         # Position action -> x^d -> IK joint targets (tau-step envs keep theirs).
         self.xd[run] = integrate(self.xd[run], a[run])
-        out = self.world.step(joint_targets(self.xd), np.ones(n, bool))
+        out = self.world.step(K.aim(self.xd), np.ones(n, bool))
         prr = self.prr.step(np.ascontiguousarray(out.frames.transpose(0, 2, 3, 1)))
         rew = self.reward_fn.step(prr.laser_px, prr.overlap_px)
 

@@ -15,9 +15,11 @@ import dataclasses
 
 import numpy as np
 
-from . import kinematics as K
+from rlp_description import kinematics as K
+
 from . import patterns as P
 from .fast_renderer import FastRenderer, dot_outlines, draw_dots
+from .geometry import base_to_world
 from .ground_truth import Coverage
 from .motion import track
 from .patterns import BOARD_SIZE
@@ -39,7 +41,8 @@ class BatchStep:
     index: np.ndarray        # (N,) frame number within each episode
 
 
-def _per_env(value, n, name):
+def per_env(value, n, name):
+    """A scalar, string or pattern (None too) for all n envs, or a sequence of n values."""
     if isinstance(value, (str, P.Pattern)) or np.ndim(value) == 0:
         return [value] * n
     value = list(value)
@@ -89,9 +92,9 @@ class BatchedWorld:
     def reset(self, seeds, taus=0.0, patterns='circle', indices=None):
         """Reset the worlds in `indices` (default all) with per-world seeds, taus, patterns."""
         indices = list(range(self.n)) if indices is None else [int(i) for i in indices]
-        seeds = _per_env(seeds, len(indices), 'seeds')
-        taus = _per_env(taus, len(indices), 'taus')
-        patterns = _per_env(patterns, len(indices), 'patterns')
+        seeds = per_env(seeds, len(indices), 'seeds')
+        taus = per_env(taus, len(indices), 'taus')
+        patterns = per_env(patterns, len(indices), 'patterns')
         for i, seed, tau, pat in zip(indices, seeds, taus, patterns):
             self._reset_one(i, int(seed), float(tau), pat)
         return self._output()
@@ -112,7 +115,7 @@ class BatchedWorld:
         self.targets[i] = self.q[i]
         self._base[i] = FastRenderer(s, pat).base
         self._hom[i] = s.board_homography()
-        self._origin[i] = K.base_to_world(K.TILT_ORIGIN, s.base_position, s.base_yaw)
+        self._origin[i] = base_to_world(K.TILT_ORIGIN, s.base_position, s.base_yaw)
         self._yaw[i] = s.base_yaw
         self._centre[i] = s.board_position
         self._axes[i] = s.board_rotation
@@ -120,11 +123,6 @@ class BatchedWorld:
         self._coverage[i] = Coverage(pat, s)
 
     # ---- stepping -----------------------------------------------------------------------
-    def point_targets(self, points):
-        """Joint targets (N, 2) that aim each beam at a point (N, 3) in its rlp_base (IK)."""
-        pan, tilt = K.inverse(points)
-        return np.stack(K.clip_to_limits(pan, tilt), axis=-1)
-
     def step(self, targets=None, laser=None):
         """One 20 Hz frame for every world: joint targets (N, 2) rad, laser (N,) bool."""
         if any(s is None for s in self.scenes):
@@ -152,7 +150,7 @@ class BatchedWorld:
                              np.stack([x.state for x in f]), np.stack([x.hit for x in f]),
                              self.laser.copy(), np.array([x.remaining for x in f]),
                              self.index.copy())
-        direction = K.base_to_world(K.beam_direction(self.q[:, 0], self.q[:, 1]),
+        direction = base_to_world(K.beam_direction(self.q[:, 0], self.q[:, 1]),
                                     np.zeros(3), self._yaw)
         normal = self._axes[:, :, 2]
         lp = laser_point(self._origin, direction, self._centre, normal)
