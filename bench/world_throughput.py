@@ -20,7 +20,7 @@ from rlp_sim_pkg.batched_world import BatchedWorld  # noqa: E402
 from rlp_sim_pkg.patterns import LEARNED  # noqa: E402
 from rlp_sim_pkg.world import World  # noqa: E402
 
-EPISODE = 256     # frames per episode (DESIGN.md section 4)
+EPISODE = 256     # frames per episode (docs/design.md section 4)
 
 
 def measure(reset, step, n, steps):

@@ -1,4 +1,5 @@
-"""The actor-critic of DESIGN.md section 6: shapes, variants, episode resets, detached features."""
+"""The actor-critic of docs/design.md section 6: shapes, variants, episode resets, detached
+features."""
 import pytest
 import torch
 

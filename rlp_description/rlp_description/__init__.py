@@ -2,7 +2,7 @@
 
     kinematics   the robot: joint names and limits, forward kinematics and IK (paper eqs 1-3)
     urdf         the URDF that describes the same robot (package data)
-    topics       the graph's topic and service names (DESIGN.md section 2)
+    topics       the graph's topic and service names (docs/design.md section 2)
     qos          the QoS profiles the graph agrees on
     stamps       builtin_interfaces/Time <-> nanoseconds
     episodes     following /rlp/episode: the current episode, stale frames

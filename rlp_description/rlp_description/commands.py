@@ -1,4 +1,4 @@
-"""Checking a /rlp/joint_command before it moves a joint (DESIGN.md section 8).
+"""Checking a /rlp/joint_command before it moves a joint (docs/design.md section 8).
 
 One rule for the robot and the simulator: NaN, inf, missing or ambiguous joints are refused
 with a reason, values outside the limits are clamped. No ROS: the nodes log the reasons.
@@ -6,7 +6,7 @@ with a reason, values outside the limits are clamped. No ROS: the nodes log the 
 import math
 
 # The laser safety rule (docs/safety.md): lit only while valid joint commands keep arriving
-# within this period; 50 ms inside the 250 ms of DESIGN.md section 8.
+# within this period; 50 ms inside the 250 ms of docs/design.md section 8.
 WATCHDOG_S = 0.2
 
 

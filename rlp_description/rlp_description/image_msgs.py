@@ -6,7 +6,7 @@ import numpy as np
 from sensor_msgs.msg import Image
 
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4}
-IMAGE_SIZE = 96      # the graph's images, camera to policy, are 96 x 96 (DESIGN.md s2)
+IMAGE_SIZE = 96      # the graph's images, camera to policy, are 96 x 96 (docs/design.md section 2)
 
 
 class BadImage(ValueError):

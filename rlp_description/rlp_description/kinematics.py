@@ -1,4 +1,5 @@
-"""Analytic forward and inverse kinematics of the pan-tilt RLP (paper eqs 1-3, DESIGN.md s4).
+"""Analytic forward and inverse kinematics of the pan-tilt RLP (paper eqs 1-3, docs/design.md
+section 4).
 
 All in the robot frame `rlp_base` (REP 103: x forward, y left, z up). The pan joint turns
 about z; the tilt axis is horizontal at height TILT_HEIGHT on the pan axis, positive tilt

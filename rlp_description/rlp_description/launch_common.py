@@ -9,8 +9,8 @@ from launch_ros.actions import Node
 
 
 def localhost_dds():
-    """DDS on this machine only (DESIGN.md section 3), unless the user has a Fast DDS profile of
-    their own or chose a discovery range (SUBNET: the network). LOCALHOST becomes
+    """DDS on this machine only (docs/design.md section 3), unless the user has a Fast DDS
+    profile of their own or chose a discovery range (SUBNET: the network). LOCALHOST becomes
     SYSTEM_DEFAULT, the profile's own: under LOCALHOST rmw_fastrtps_cpp binds sockets to every
     interface."""
     if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or \

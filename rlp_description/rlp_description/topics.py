@@ -1,4 +1,4 @@
-"""The graph's topic and service names (DESIGN.md section 2): one place for every node."""
+"""The graph's topic and service names (docs/design.md section 2): one place for every node."""
 
 CAMERA_IMAGE = '/camera/image_raw'     # sensor_msgs/Image rgb8, sensor-data QoS
 JOINT_STATES = '/joint_states'         # sensor_msgs/JointState

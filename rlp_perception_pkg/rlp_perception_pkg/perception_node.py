@@ -1,5 +1,5 @@
 """perception_node: camera frames in; the PRR image, laser pixel, SPR reward and
-remaining ratio out (DESIGN.md sections 2 and 5).
+remaining ratio out (docs/design.md sections 2 and 5).
 
     /camera/image_raw  sensor_msgs/Image, rgb8 | bgr8 | rgba8, any size (sensor-data QoS)
                        -> resized to image_width x image_height (96 x 96) -> PRR step

@@ -1,6 +1,6 @@
 """Synthetic camera frames for PRR tests and benchmarks, without the simulator.
 
-A scene is the DESIGN.md picture in miniature: a white 0.5 m board seen under a
+A scene is the docs/design.md picture in miniature: a white 0.5 m board seen under a
 homography, black strokes 2 cm wide on it, a saturated red disc of radius 1.5 cm where
 the beam hits it, and a Perlin-like colourful background. Frames are drawn 4x larger
 and area-averaged down, so edges are anti-aliased the way a renderer's are.

@@ -1,4 +1,4 @@
-"""What an action does (DESIGN.md section 6), shared by the env and policy_node.
+"""What an action does (docs/design.md section 6), shared by the env and policy_node.
 
     a = (dx, dy, dz, tau): raw policy output
     x^d_0 = the point 0.8 m along the initial beam (rlp_base)

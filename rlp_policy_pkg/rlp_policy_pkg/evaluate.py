@@ -1,4 +1,4 @@
-"""Evaluation (DESIGN.md section 7): tables like the paper's Tables 6-9, path figures like
+"""Evaluation (docs/design.md section 7): tables like the paper's Tables 6-9, path figures like
 Figs. 9-11, learning-curve and tau plots like Figs. 13-14.
 
     ros2 run rlp_policy_pkg evaluate --policy servo --patterns all --episodes 50 --out results
@@ -37,7 +37,7 @@ from .policies import load_policy
 
 def build_parser():
     p = argparse.ArgumentParser(
-        prog='evaluate', description='Evaluate tracing policies (DESIGN.md section 7).')
+        prog='evaluate', description='Evaluate tracing policies (docs/design.md section 7).')
     p.add_argument('--policy', nargs='+', default=[],
                    help="'servo', 'rl' (the shipped model) or checkpoint paths")
     p.add_argument('--name', nargs='+', default=None,

@@ -1,4 +1,4 @@
-"""The actor-critic of DESIGN.md section 6 (paper Fig. 5).
+"""The actor-critic of docs/design.md section 6 (paper Fig. 5).
 
     Actor-CNN    I_reduce uint8 (3, 96, 96) -> 32 x 12 x 12 = 4608 features (encoder 'conv', the
                  paper's), or K keypoints (x, y, mean activation) = 3K features (encoder
@@ -36,7 +36,7 @@ OBS_SHAPE = (3, 96, 96)
 FEATURES = 32 * 12 * 12          # the paper's encoder
 ACTION_DIM = 4
 # Which action components a step's log-probability uses: positions (dx, dy, dz) on ordinary
-# frames, tau alone on the SDC tau step (DESIGN.md section 6).
+# frames, tau alone on the SDC tau step (docs/design.md section 6).
 POSITION_MASK = (1.0, 1.0, 1.0, 0.0)
 TAU_MASK = (0.0, 0.0, 0.0, 1.0)
 LAYERS = {'fc': 0, 'lstm': 1, 'lstm2': 2, 'lstm3': 3}

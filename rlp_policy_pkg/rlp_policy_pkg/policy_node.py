@@ -1,4 +1,4 @@
-"""policy_node: the tracing policy on the ROS 2 graph (DESIGN.md sections 2, 6 and 8).
+"""policy_node: the tracing policy on the ROS 2 graph (docs/design.md sections 2, 6 and 8).
 
     /prr/image          sensor_msgs/Image rgb8 96 x 96 (I_reduce from perception_node) in
     /joint_states       sensor_msgs/JointState in: the joints at an episode's start give x^d_0

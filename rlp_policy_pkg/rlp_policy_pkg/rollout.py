@@ -17,7 +17,8 @@ import time
 import numpy as np
 import torch
 
-from .actions import IMAGE_SIZE
+from rlp_description.image_msgs import IMAGE_SIZE
+
 from .networks import POSITION_MASK, TAU_MASK
 
 

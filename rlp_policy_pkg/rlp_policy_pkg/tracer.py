@@ -1,4 +1,4 @@
-"""A tracing episode without ROS (DESIGN.md section 6): policy_node feeds it one image a frame.
+"""A tracing episode without ROS (docs/design.md section 6): policy_node feeds it one image a frame.
 
 On the first image, x^d_0 is put on the current beam 0.8 m out (as in training); every image
 then gives one action, x^d += eta * clip(d), and IK gives the joint targets. After

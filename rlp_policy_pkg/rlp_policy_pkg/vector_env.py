@@ -5,7 +5,7 @@
     obs, reward, terminated, truncated, info = env.step(actions)   # actions (16, 4)
 
 It composes the simulator's BatchedWorld (scene, joints, fast renderer), PRR (the
-observation I_reduce), the SPR reward and the analytic IK (DESIGN.md sections 4-6):
+observation I_reduce), the SPR reward and the analytic IK (docs/design.md sections 4-6):
 
   action a = (dx, dy, dz, tau), raw policy output
   x^d_t = x^d_{t-1} + ETA * clip(a[:3], -4, 4)      in rlp_base; x^d_0 lies on the

@@ -2,7 +2,7 @@
 
 A pattern is a set of polylines in metres in plane coordinates (x right, y up as seen from
 the robot, origin at the board centre), scaled so that 2 cm strokes stay inside the 0.36 m
-circle (DESIGN.md section 4). `Pattern.ink()` rasterizes it at any resolution, optionally
+circle (docs/design.md section 4). `Pattern.ink()` rasterizes it at any resolution, optionally
 moved and turned within the plane (the texture randomization).
 
 Rasterization uses cv2.polylines with LINE_8, i.e. anti-aliasing off: the texture is a

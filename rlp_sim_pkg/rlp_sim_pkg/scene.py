@@ -1,6 +1,6 @@
 """A scene: where the robot, camera, board, texture, start dot and background are.
 
-`sample_scene(seed, tau, pattern)` draws one with the ranges of DESIGN.md section 4 from
+`sample_scene(seed, tau, pattern)` draws one with the ranges of docs/design.md section 4 from
 numpy's Generator(PCG64(seed)): every quantity is nominal + tau * U(-r, r). A draw that puts
 a board corner out of the image, the start dot out of the joint range, or the image past the
 background plane is drawn again from the same generator, so seed and tau fix the scene bit
@@ -16,7 +16,7 @@ from rlp_description import kinematics as K
 from .geometry import ray_plane, rot_y, rot_z, rpy_matrix, world_to_base
 from .patterns import BOARD_SIZE
 
-# Nominal scene (DESIGN.md section 4)
+# Nominal scene (docs/design.md section 4)
 BASE_POSITION = np.array([0.0, 0.0, 0.0])
 BOARD_CENTRE = np.array([0.8, 0.0, K.TILT_HEIGHT])
 CAMERA_POSITION = np.array([0.0, 0.25, 0.35])
@@ -25,7 +25,7 @@ NEAR, FAR = 0.05, 5.0
 LASER_START = np.array([-0.15, 0.15])   # plane coordinates (x right, y up seen from the robot)
 DOT_RADIUS = 0.015
 # Behind the board, centred where the camera looks through it (the view points down).
-# 3 m, not DESIGN's 2 m: at tau = 1 the image corners reach 2.1 m apart on that plane, and a
+# 3 m: at tau = 1 the image corners reach 2.1 m apart on that plane, and a
 # renderer's clear colour showing there would look like board to PRR's plane mask.
 BACKGROUND_CENTRE = np.array([1.1, -0.4, -0.28])
 BACKGROUND_SIZE = 3.0

@@ -1,4 +1,4 @@
-"""sim_node: the simulated RLP and camera on the ROS 2 graph (DESIGN.md section 2).
+"""sim_node: the simulated RLP and camera on the ROS 2 graph (docs/design.md section 2).
 
 Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame; follows
 /rlp/joint_command (JointState: both joints by name, or two positions in joint order; clamped

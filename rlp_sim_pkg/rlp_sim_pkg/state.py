@@ -1,4 +1,4 @@
-"""The 25-d privileged state of DESIGN.md section 6 (the critic's extra input).
+"""The 25-d privileged state of docs/design.md section 6 (the critic's extra input).
 
   0-3    pan, tilt (rad), pan and tilt velocity (rad/s)
   4-7    RLP base x, y, z (m, world), yaw (rad)

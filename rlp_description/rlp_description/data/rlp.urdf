@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Pan-tilt robotic laser pointer (RLP), DESIGN.md section 4 and the paper's Table 1.
+<!-- Pan-tilt robotic laser pointer (RLP), docs/design.md section 4 and the paper's Table 1.
      rlp_base: REP 103, origin on the pan axis at the mounting surface.
      pan_joint about z; tilt_joint about a horizontal axis at h = 0.119 m (the paper's d1),
      positive = beam up (axis -y); the beam leaves laser_link's origin along its +x.

@@ -39,7 +39,7 @@ typedef struct {
     uint16_t telemetry_period_ms;
 } rlp_board_config;
 
-/* The RLP's two joints (DESIGN.md section 4) with the defaults above. */
+/* The RLP's two joints (docs/design.md section 4) with the defaults above. */
 void rlp_board_default_config(rlp_board_config *cfg);
 
 typedef struct {
