@@ -29,7 +29,7 @@ def test_a_signal_to_ros2_run_stops_the_node_cleanly_and_leaves_no_process(ros2_
     children = talker.descendants()
     assert children, 'ros2 run should have started the talker as a child'
     talker.send_signal(signum)
-    assert talker.wait(timeout=15) == 0      # the node's main() took it as a normal stop
+    assert talker.wait(timeout=15) == 0, talker.output   # main() took it as a normal stop
     wait_gone(children, timeout=10)
     assert 'Traceback' not in talker.output
 

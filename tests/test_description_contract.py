@@ -1,5 +1,5 @@
 """The rest of rlp_description, without ROS traffic: stamps, /rlp/episode following, QoS,
-image messages, the URDF and what the launch files share."""
+image messages, the URDF, what the launch files share and every node's main()."""
 import ast
 import os
 import pathlib
@@ -7,10 +7,12 @@ import pathlib
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
+import rclpy
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-from std_msgs.msg import Header
+from std_msgs.msg import Header, String
 
-from rlp_description import image_msgs, topics
+from rlp_description import image_msgs, node_main, topics
 from rlp_description.episodes import EPISODE_MAX_AHEAD_S, EpisodeFollower, FutureEpisode
 from rlp_description.qos import EPISODE_QOS, SENSOR_QOS
 from rlp_description.stamps import seconds_ahead, stamp_ns
@@ -84,3 +86,28 @@ def test_dependencies_point_one_way(package, allowed):
                 [node.module or ''] if isinstance(node, ast.ImportFrom) and not node.level else []
             imported |= {n.split('.')[0] for n in names if n.startswith('rlp_')}
     assert imported - {package} <= allowed, (package, imported)
+
+
+class _StopsMidCallback(Node):
+    """A timer callback that finds its context shut down under it, as a signal can do."""
+
+    def __init__(self, fail_while_up=False):
+        super().__init__('stops_mid_callback')
+        self.pub = self.create_publisher(String, 'chatter', 10)
+        self.fail_while_up = fail_while_up
+        self.create_timer(0.01, self.on_timer)
+
+    def on_timer(self):
+        if self.fail_while_up:
+            raise RuntimeError('a real bug')
+        rclpy.shutdown()
+        self.pub.publish(String(data='too late'))       # raises: the context is gone
+
+
+def test_a_callback_racing_the_shutdown_is_a_normal_stop():
+    assert node_main.run(_StopsMidCallback) == 0
+
+
+def test_a_real_error_in_a_callback_still_raises():
+    with pytest.raises(RuntimeError, match='a real bug'):
+        node_main.run(lambda: _StopsMidCallback(fail_while_up=True))

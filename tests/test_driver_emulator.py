@@ -93,12 +93,15 @@ def test_motion_is_rate_limited(link):
 def test_laser_off_within_250_ms_after_commands_stop(link):
     """Off after the last valid joint command, never before the 200 ms watchdog, by the
     board's own clock. (On time to the millisecond is test_board.c's, on a virtual clock;
-    the emulator is a process on a shared machine, so the upper bound here is a sanity one.)"""
+    the emulator is a process on a shared machine, so the bounds here are the sure ones.)"""
     link.handshake()
     seen = drive(link, [0.1, 0.1], True, 0.5)
     assert seen[-1].laser
+    # The last command reaches the board after the telemetry we last read (board time
+    # `before`) and before the HEARTBEAT sent after it is answered (board time reply's).
+    before = seen[-1].time_ms
     link.send(P.JointTargets([0.1, 0.1]))                       # the last command
-    seq = link.send(P.Heartbeat())                              # its arrival, by the board's clock
+    seq = link.send(P.Heartbeat())
     reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY and f.message.host_seq == seq, 1.0)
     assert reply is not None
     last_on = None
@@ -108,9 +111,9 @@ def test_laser_off_within_250_ms_after_commands_stop(link):
         if not t.laser:
             break
         last_on = t
-    off_after_ms = t.time_ms - reply.message.time_ms
-    assert 200 <= off_after_ms < 2000, off_after_ms
-    assert t.faults & P.FAULT_WATCHDOG and t.watchdog_trips == 1
+    assert t.time_ms - before >= 200, (before, t.time_ms)     # whenever in between it arrived
+    assert t.time_ms - reply.message.time_ms < 2000
+    assert t.faults & P.FAULT_WATCHDOG and t.watchdog_trips == seen[-1].watchdog_trips + 1
     assert last_on is not None and last_on.laser                 # it did not trip early
     # Held where it was: the next telemetry shows no motion and no laser.
     later = telemetry(link, 1.0)

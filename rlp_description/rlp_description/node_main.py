@@ -1,6 +1,7 @@
-"""The main() of every node, as in ros2/demos (jazzy), plus one rule of the graph: a bad
+"""The main() of every node, as in ros2/demos (jazzy), plus two rules of the graph: a bad
 parameter (the node's constructor raises ValueError) is one line on stderr and exit code 2,
-not a traceback."""
+not a traceback; and a callback that raced a Ctrl-C or SIGTERM (a publish on the context the
+signal has just shut down) is part of a normal stop, exit code 0."""
 import sys
 
 import rclpy
@@ -20,6 +21,9 @@ def run(node_class, args=None, error_prefix=''):
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():                      # a real error: the context is still up
+            raise
     finally:
         if node is not None:
             node.destroy_node()
