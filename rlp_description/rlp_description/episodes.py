@@ -6,6 +6,7 @@ scene. A stamp far in the future would make every frame look old, so it is refus
 """
 from .stamps import seconds_ahead, stamp_ns
 
+EPISODE_FRAMES = 256         # frames of a tracing episode (the paper's Algorithm 2), then it ends
 EPISODE_MAX_AHEAD_S = 5.0    # clock skew allowed for an /rlp/episode stamp
 
 

@@ -29,6 +29,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from rlp_description.episodes import EPISODE_FRAMES
+
 
 @dataclass(frozen=True)
 class RewardParams:
@@ -38,7 +40,7 @@ class RewardParams:
     eps: float = 1e-6
     off_plane_penalty: float = -1.0
     miss_limit: int = 40          # terminated when miss > this
-    max_steps: int = 256          # truncated when this many steps are done
+    max_steps: int = EPISODE_FRAMES  # truncated when this many steps are done
     sdc_gain: float = 20.0        # eq 24
 
 

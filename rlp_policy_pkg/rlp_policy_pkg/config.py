@@ -6,6 +6,7 @@ choice where the paper is silent, marked "ours".
 """
 import dataclasses
 
+from rlp_description.episodes import EPISODE_FRAMES
 from rlp_perception_pkg.reward import REWARD_TERMS
 
 NETWORKS = ('fc', 'lstm', 'lstm2', 'lstm3')
@@ -71,7 +72,7 @@ class Config:
     envs_per_worker: int = 8       # ours
     seed: int = 0
     ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see trainer.py)
-    max_steps: int = 256           # frames an episode
+    max_steps: int = EPISODE_FRAMES  # frames an episode
 
     def check_sizes(self):
         """Bounds on what the config allocates: a checkpoint's config is checked before a

@@ -23,6 +23,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
+from rlp_description.episodes import EPISODE_FRAMES
 from rlp_description.stamps import stamp_ns
 from rlp_perception_pkg.metrics import hausdorff_distance, mask_points
 from rlp_perception_pkg.prr import PRR
@@ -33,7 +34,7 @@ from .policies import policy_name
 GRAPH_NODES = ('sim_node', 'perception_node', 'policy_node')
 START_TIMEOUT_S = 90.0          # pybullet and torch take a while to import on a slow machine
 SERVICE_TIMEOUT_S = 10.0        # a service of a graph that is up answers well within this
-FRAMES = 256                    # policy_node's episode (its episode_frames)
+FRAMES = EPISODE_FRAMES         # policy_node's episode (its episode_frames default)
 AFTER_FRAMES = 3                # frames after the episode's end, so the last outputs are in
 
 

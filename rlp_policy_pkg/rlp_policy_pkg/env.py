@@ -15,6 +15,7 @@ no laser is seen.
 import gymnasium as gym
 import numpy as np
 
+from rlp_description.episodes import EPISODE_FRAMES
 from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_sim_pkg.patterns import LEARNED
 
@@ -25,7 +26,7 @@ class SPREnv(gym.Env):
     metadata = {'render_modes': ['rgb_array'], 'render_fps': 20}
 
     def __init__(self, pattern=None, *, patterns=LEARNED, tau=0.0, tau_mode='fixed',
-                 renderer='fast', max_steps=256, render_mode=None):
+                 renderer='fast', max_steps=EPISODE_FRAMES, render_mode=None):
         self.observation_space = gym.spaces.Box(0, 255, (3, IMAGE_SIZE, IMAGE_SIZE), np.uint8)
         self.action_space = gym.spaces.Box(-np.inf, np.inf, (4,), np.float32)
         self.render_mode = render_mode

@@ -39,7 +39,7 @@ from std_srvs.srv import Trigger
 
 from rlp_description import kinematics as K
 from rlp_description import topics as T
-from rlp_description.episodes import EpisodeFollower, FutureEpisode
+from rlp_description.episodes import EPISODE_FRAMES, EpisodeFollower, FutureEpisode
 from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS
 from rlp_description.stamps import stamp_ns
@@ -60,7 +60,7 @@ class PolicyNode(Node):
         model = self.declare_parameter('model', '').value
         device = self.declare_parameter('device', 'cpu').value
         deterministic = self.declare_parameter('deterministic', True).value
-        episode_frames = self.declare_parameter('episode_frames', 256).value
+        episode_frames = self.declare_parameter('episode_frames', EPISODE_FRAMES).value
         if not isinstance(episode_frames, int) or episode_frames < 0:
             raise ValueError(f'episode_frames must be an integer >= 0 (0: no limit), got {episode_frames!r}')
         self.tracer = Tracer(policy_from_parameters(policy, model, device, deterministic), episode_frames)

@@ -14,6 +14,8 @@ test in tests/test_policy_learns.py).
 """
 import numpy as np
 from gymnasium import spaces
+
+from rlp_description.episodes import EPISODE_FRAMES
 from rlp_sim_pkg.state import STATE_DIM
 
 
@@ -21,7 +23,7 @@ class ToyVectorEnv:
     metadata = {'autoreset_mode': 'same-step'}
 
     def __init__(self, num_envs, *, patterns=None, tau=0.0, tau_mode='fixed', seed=0,
-                 renderer='fast', max_steps=256, end_prob=0.01, layout='random'):
+                 renderer='fast', max_steps=EPISODE_FRAMES, end_prob=0.01, layout='random'):
         if tau_mode not in ('fixed', 'policy'):
             raise ValueError(f"tau_mode must be 'fixed' or 'policy', got {tau_mode!r}")
         if layout not in ('random', 'fixed'):

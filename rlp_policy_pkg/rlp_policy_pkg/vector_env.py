@@ -45,6 +45,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rlp_description import kinematics as K
+from rlp_description.episodes import EPISODE_FRAMES
 from rlp_description.image_msgs import IMAGE_SIZE
 from rlp_perception_pkg.prr import BatchPRR
 from rlp_perception_pkg.reward import SPRReward, reward_params
@@ -83,7 +84,7 @@ class SPRVectorEnv:
     metadata = {'autoreset_mode': 'SameStep'}
 
     def __init__(self, num_envs, *, patterns=LEARNED, tau=0.0, tau_mode='fixed', seed=0,
-                 renderer='fast', max_steps=256, autoreset=True, reward='pr_cb_ms'):
+                 renderer='fast', max_steps=EPISODE_FRAMES, autoreset=True, reward='pr_cb_ms'):
         if tau_mode not in TAU_MODES:
             raise ValueError(f'tau_mode must be one of {TAU_MODES}, got {tau_mode!r}')
         self.num_envs = n = int(num_envs)
