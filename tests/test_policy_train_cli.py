@@ -212,7 +212,9 @@ def test_init_refuses_a_conflicting_width_and_resume_together(tmp_path, capsys):
     (['--seq-len', '0'], 'seq_len must be an integer'),
     (['--patterns', 'nosuch'], "unknown pattern 'nosuch'"),
     (['--frames', '0'], 'less than one rollout'),
-    (['--hidden', '100000000'], 'hidden must be an integer')])
+    (['--hidden', '100000000'], 'hidden must be an integer'),
+    (['--gae-lambda', '1.5'], 'gae_lambda must be in [0, 1]'),
+    (['--aux-coef', '-1'], 'aux_coef must be >= 0')])
 def test_bad_arguments_are_one_line_errors_and_write_nothing(tmp_path, capsys, args, words):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out)] + args) == 2
@@ -239,11 +241,11 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '96', '--c2', '0', '--actor-lr', '3e-4',
                        '--init-log-std', '-1', '--value-norm', '--critic', 'v', '--reward', 'pr',
-                       '--baseline', 'taken_action', '--aux-coef', '0.5']) == 0
+                       '--baseline', 'taken_action', '--aux-coef', '0.5', '--gae-lambda', '0.5']) == 0
     ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
     cfg = ckpt['config']
     assert (cfg.c2, cfg.actor_lr, cfg.init_log_std, cfg.value_norm, cfg.critic) == (0.0, 3e-4, -1.0, True, 'v')
-    assert (cfg.reward, cfg.baseline, cfg.aux_coef) == ('pr', 'taken_action', 0.5)
+    assert (cfg.reward, cfg.baseline, cfg.aux_coef, cfg.gae_lambda) == ('pr', 'taken_action', 0.5, 0.5)
     checkpoint.load_actor(out / 'policy.pt')              # the aux head is not part of the actor
     # the reward's terms reach the SPR env the trainer builds
     from rlp_policy_pkg.curricula import Curriculum

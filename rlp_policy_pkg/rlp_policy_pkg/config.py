@@ -95,6 +95,8 @@ class Config:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if not self.aux_coef >= 0:
             raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
+        if not 0.0 <= self.gae_lambda <= 1.0:
+            raise ValueError(f'gae_lambda must be in [0, 1], got {self.gae_lambda!r}')
         if self.reward not in REWARDS:
             raise ValueError(f'reward must be one of {REWARDS}, got {self.reward!r}')
         if self.critic not in ('q', 'v'):

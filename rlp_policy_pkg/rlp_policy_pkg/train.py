@@ -40,7 +40,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
              'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'aux_coef': 'aux_coef',
              'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
-             'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2'}
+             'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
+             'gae_lambda': 'gae_lambda'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
 # What shapes the actor: --init takes these from its checkpoint.
@@ -80,6 +81,7 @@ def build_parser():
                    help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")
     p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
     p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
+    p.add_argument('--gae-lambda', type=float, help='GAE lambda (default 0.95, ours)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
     p.add_argument('--init-log-std', type=float,
                    help="log sigma of the actions at the start (default 0; with --init it replaces the checkpoint's)")
