@@ -11,7 +11,8 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
-PANELS = (('explained_variance', 'explained variance of Q'), ('approx_kl', 'approx. KL per update'),
+PANELS = (('remaining_gt', 'training remaining ratio'),
+          ('explained_variance', 'explained variance of Q'), ('approx_kl', 'approx. KL per update'),
           ('action_std', 'action sigma'), ('episode_length', 'episode length (frames)'))
 
 
@@ -20,7 +21,7 @@ def main():
     p.add_argument('logs', nargs='+')
     p.add_argument('--out', required=True)
     args = p.parse_args()
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(7, 9), sharex=True)
+    fig, axes = plt.subplots(len(PANELS), 1, figsize=(7, 11), sharex=True)
     for path in args.logs:
         with open(path, newline='') as f:
             rows = list(csv.DictReader(f))
