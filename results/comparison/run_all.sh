@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The nine runs of the paper's comparisons (issue 15), one after another, each resumable:
+# a run that has a checkpoint continues from it, a finished one (policy.pt) is skipped.
+#
+#   bash results/comparison/run_all.sh            # all nine, in the background is wise:
+#   nohup bash results/comparison/run_all.sh > runs/comparison.log 2>&1 &
+#
+# FRAMES (default 1.5e6 a run, against the paper's 1e7) and RECIPE (the from-scratch recipe
+# every run shares) can be set from the environment. Then:
+#   python results/paper_comparison.py --group curricula --run eie=runs/cmp_eie ... (README.md)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+source .venv/bin/activate
+source ros2_ws/install/setup.bash
+FRAMES=${FRAMES:-1500000}
+RECIPE=${RECIPE:---recipe paper --value-norm --actor-lr 3e-4}
+OUT=${OUT:-runs}
+
+run() {  # name, then the run's own flags
+    local name=$1; shift
+    local dir="$OUT/cmp_$name"
+    if [ -f "$dir/policy.pt" ]; then echo "cmp_$name: done"; return; fi
+    local resume=()
+    [ -f "$dir/checkpoint.pt" ] && resume=(--resume)
+    echo "cmp_$name: $(date -u +%FT%TZ) python -m rlp_policy_pkg.train $RECIPE $* --frames $FRAMES --out $dir ${resume[*]}"
+    python -m rlp_policy_pkg.train $RECIPE "$@" --frames "$FRAMES" --out "$dir" \
+        --workers 1 --threads 2 --keep-every 100000 --ckpt-every 5 --no-tensorboard --quiet "${resume[@]}"
+}
+
+# Curricula (Table 8, Fig. 13)
+run sdc --curriculum sdc
+run ere --curriculum ere
+run lic --curriculum lic
+run eie --curriculum eie
+# Networks under SDC (Fig. 15); lstm is cmp_sdc
+run fc --curriculum sdc --network fc
+run lstm2 --curriculum sdc --network lstm2
+run lstm3 --curriculum sdc --network lstm3
+# Rewards under SDC (Fig. 16); pr_cb_ms is cmp_sdc
+run pr_cb --curriculum sdc --reward pr_cb
+run pr --curriculum sdc --reward pr
