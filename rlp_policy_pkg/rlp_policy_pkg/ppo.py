@@ -9,8 +9,10 @@ A_t is GAE over delta_t = r_t + gamma V(s_t+1) - V(s_t) with the baseline V(s) =
 Q at the actor's mean action (ours, Config.baseline = 'mean_action'; for a V critic, V itself).
 The paper's text reads as GAE over Q(s_t, a_t) of the taken actions ('taken_action'), but Q of
 the action taken already holds that action's effect: E[A_t | s_t, a_t] = 0 for a true Q, so the
-policy gradient has only the critic's errors to follow (results/README, issue 14). Log-probabilities use only the components a step acts with (rollout masks): tau
-alone on SDC tau steps, the position deltas elsewhere.
+policy gradient has only the critic's errors to follow (results/README, issue 14).
+Log-probabilities use only the components a step acts with (rollout masks): tau alone on SDC
+tau steps, the position deltas elsewhere. With Config.aux_coef > 0 the update also fits the
+auxiliary head (networks.Agent.aux_head) to the rollout's 'aux' targets.
 """
 import torch
 
