@@ -148,7 +148,8 @@ class RolloutCollector:
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)
         state_list = _per_env_final(info, 'final_state', self.n)
-        out_q, out_v = torch.zeros(self.n, device=self.device), torch.zeros(self.n, device=self.device)
+        out_q = torch.zeros(self.n, device=self.device)
+        out_v = torch.zeros(self.n, device=self.device)
         ok = [i for i in idx if obs_list[i] is not None and state_list[i] is not None]
         if not ok:
             return out_q, out_v
