@@ -143,7 +143,7 @@ def main():
         evaluate(runs, eval_dir, args.episodes, args.seed)
     curves(runs, os.path.join(args.out, 'curves.png'))
     lines = [f'# The {args.group} comparison', '',
-             f'Runs: ' + ', '.join(f'{n} (`{d}`)' for n, d in runs.items()) + '.',
+             'Runs: ' + ', '.join(f'{n} (`{d}`)' for n, d in runs.items()) + '.',
              f'Evaluation: {args.episodes} seeded episodes per pattern, tau = 1, mean actions '
              '(`eval/`). Training curves: `curves.png`.', '']
     for stem, title, paper in TABLES:

@@ -229,7 +229,7 @@ def test_next_pixel_is_the_remaining_pattern_pixel_nearest_the_laser():
     out = nearest_pixels(masks, points)
     np.testing.assert_array_equal(out[0], [5, 2])
     assert np.isnan(out[1:]).all()
-    env = SPRVectorEnv(2, tau=0.0, seed=0)
+    env = SPRVectorEnv(2, tau=0.0, seed=0, next_pixel=True)
     _, info = env.reset(seed=0)
     for _ in range(3):
         _, _, _, _, info = env.step(zeros(2))

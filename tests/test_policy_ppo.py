@@ -212,7 +212,7 @@ def test_the_auxiliary_loss_teaches_the_encoder_where_things_are():
     from rlp_policy_pkg.vector_env import SPRVectorEnv
     assert Agent(tiny()).aux_head is None
     cfg = tiny(aux_coef=1.0, rollout_frames=96, epochs=8, actor_lr=1e-3)
-    agent, buf = collect(cfg, SPRVectorEnv(3, tau_mode='policy', seed=0))
+    agent, buf = collect(cfg, SPRVectorEnv(3, tau_mode='policy', seed=0, next_pixel=True))
     aux = buf['aux']
     seen = torch.isfinite(aux)
     assert seen.any() and (aux[seen].abs() <= 1).all()

@@ -68,7 +68,7 @@ class SPREnv(gym.Env):
 def _single(info):
     info = _first(info)
     for key in ('laser_pixel', 'next_pixel'):
-        if not np.isfinite(info[key]).all():
+        if key in info and not np.isfinite(info[key]).all():
             info[key] = None                # not seen (the vector env's NaN)
     return info
 

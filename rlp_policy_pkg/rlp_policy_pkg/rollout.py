@@ -52,7 +52,7 @@ class RolloutCollector:
         self.n = env.num_envs
         self.position_mask = torch.tensor(POSITION_MASK, device=self.device)
         self.tau_mask = torch.tensor(TAU_MASK, device=self.device)
-        self.obs = self.info = self.starts = self.rstate = None
+        self.obs = self.info = self.starts = self.rstate = self.aux = None
         self.env_time = self.infer_time = 0.0
 
     def restart(self, seed):
@@ -69,7 +69,8 @@ class RolloutCollector:
         tau_step = torch.as_tensor(np.asarray(info.get('tau_step', np.zeros(self.n, bool))),
                                    device=self.device)
         self.mask = torch.where(tau_step[:, None], self.tau_mask, self.position_mask)
-        self.aux = torch.as_tensor(aux_targets(info, self.n), device=self.device)
+        if self.cfg.aux_coef > 0:
+            self.aux = torch.as_tensor(aux_targets(info, self.n), device=self.device)
 
     def collect(self, steps, should_stop=None, check_every=16):
         """`steps` env steps -> (rollout dict, episode stats dict), or None if `should_stop()`."""
@@ -87,8 +88,9 @@ class RolloutCollector:
             'boot_q': torch.zeros((steps, n), device=dev),
             'v': torch.zeros((steps, n), device=dev),
             'boot_v': torch.zeros((steps, n), device=dev),
-            'aux': torch.zeros((steps, n, 4), device=dev),
         }
+        if cfg.aux_coef > 0:              # the auxiliary loss's targets (networks.Agent.aux_head)
+            buf['aux'] = torch.zeros((steps, n, 4), device=dev)
         chunk_state = [[] for _ in range(4)]    # actor h, c, critic h, c at each chunk start
         stats = {'r': [], 'l': [], 'remaining_prr': [], 'remaining_gt': [], 'tau': [],
                  'tau_chosen': [], 'tau_frames': []}
@@ -105,8 +107,10 @@ class RolloutCollector:
                 self._bootstrap(buf, t - 1, q, v)
             for name, value in (('obs', self.obs), ('priv', self.priv), ('actions', action),
                                 ('masks', self.mask), ('starts', self.starts), ('logp', logp),
-                                ('q', q), ('v', v), ('aux', self.aux)):
+                                ('q', q), ('v', v)):
                 buf[name][t] = value
+            if cfg.aux_coef > 0:
+                buf['aux'][t] = self.aux
             tau_steps = self.mask[:, 3] > 0
             if tau_steps.any():
                 stats['tau_chosen'] += torch.sigmoid(action[tau_steps, 3]).tolist()

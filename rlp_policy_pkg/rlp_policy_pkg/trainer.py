@@ -41,7 +41,8 @@ def make_env(kind, cfg, num_envs, curriculum, patterns=None):
         from .toy_env import ToyVectorEnv
         return ToyVectorEnv(num_envs, **kwargs)
     from .vector_env import SPRVectorEnv
-    return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward, **kwargs)
+    return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward,
+                        next_pixel=cfg.aux_coef > 0, **kwargs)
 
 
 def _mean(values):

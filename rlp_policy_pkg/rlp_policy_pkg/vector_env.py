@@ -32,7 +32,8 @@ at a tau step), 'tau' (N,) the current episode's tau (0 at a tau step), 'tau_ste
 frame), 'remaining_prr' and 'remaining_gt' (N,) remaining pattern ratios from PRR and from
 ground truth, 'laser_pixel' (N, 2) the laser centroid in the observation (NaN if unseen),
 'next_pixel' (N, 2) the remaining pattern pixel (PRR's) nearest the laser, NaN when either is
-missing (a target for the optional auxiliary loss, Config.aux_coef), 'pattern' (N,) the
+missing (only with next_pixel=True: a target for the optional auxiliary loss, Config.aux_coef;
+it costs a search of every env's mask a step), 'pattern' (N,) the
 episodes' pattern names.
 
 Each env draws its episodes (pattern, scene seed) from its own generator seeded by
@@ -84,7 +85,8 @@ class SPRVectorEnv:
     metadata = {'autoreset_mode': 'SameStep'}
 
     def __init__(self, num_envs, *, patterns=LEARNED, tau=0.0, tau_mode='fixed', seed=0,
-                 renderer='fast', max_steps=EPISODE_FRAMES, autoreset=True, reward='pr_cb_ms'):
+                 renderer='fast', max_steps=EPISODE_FRAMES, autoreset=True, reward='pr_cb_ms',
+                 next_pixel=False):
         if tau_mode not in TAU_MODES:
             raise ValueError(f'tau_mode must be one of {TAU_MODES}, got {tau_mode!r}')
         self.num_envs = n = int(num_envs)
@@ -95,6 +97,7 @@ class SPRVectorEnv:
         self.tau_mode = tau_mode
         self.max_steps = int(max_steps)
         self.autoreset = bool(autoreset)
+        self.next_pixel = bool(next_pixel)
         self.single_observation_space = spaces.Box(0, 255, (3, IMAGE_SIZE, IMAGE_SIZE), np.uint8)
         self.single_action_space = spaces.Box(-np.inf, np.inf, (4,), np.float32)
         self.observation_space = spaces.Box(0, 255, (n, 3, IMAGE_SIZE, IMAGE_SIZE), np.uint8)
@@ -258,7 +261,7 @@ class SPRVectorEnv:
 
     # ---- info ---------------------------------------------------------------------------
     def _info(self, starts):
-        return {
+        info = {
             'state': self._state.copy(),
             'tau': self.episode_tau.astype(np.float32),
             'tau_step': self.tau_step.copy(),
@@ -266,9 +269,11 @@ class SPRVectorEnv:
             'remaining_prr': self._remaining_prr.astype(np.float32),
             'remaining_gt': self._remaining_gt.astype(np.float32),
             'laser_pixel': self._laser_pixel.copy(),
-            'next_pixel': nearest_pixels(self.prr.pattern, self._laser_pixel),
             'pattern': self.episode_pattern.copy(),
         }
+        if self.next_pixel:
+            info['next_pixel'] = nearest_pixels(self.prr.pattern, self._laser_pixel)
+        return info
 
     def _final_info(self, done):
         """What the ended episodes leave, taken before autoreset overwrites it."""
