@@ -232,3 +232,21 @@ def test_value_statistics_move_without_changing_q():
     assert abs(float(agent.value_std) - float(targets.std())) < 0.2
     # ...and the statistics travel with the state dict (training checkpoints)
     assert {'value_mean', 'value_std'} <= set(agent.state_dict())
+
+
+@pytest.mark.parametrize('tau_init', [0.1, 0.5, 0.9])
+def test_sdc_tau_head_starts_at_tau_init(tau_init):
+    """The tau step's observation is blank: a fresh actor picks sigmoid(mu_tau) = tau_init there."""
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16, tau_init=tau_init))
+    obs = torch.zeros(1, B, 3, 96, 96, dtype=torch.uint8)
+    starts = torch.ones(1, B, dtype=torch.bool)
+    with torch.no_grad():
+        _, mu, _ = agent.actor(obs, starts, agent.initial_state(B)[0])
+    torch.testing.assert_close(torch.sigmoid(mu[..., 3]), torch.full((1, B), tau_init), atol=0.01, rtol=0)
+
+
+@pytest.mark.parametrize('tau_init', [0.0, 1.0, -0.2])
+def test_tau_init_outside_the_open_unit_interval_is_refused(tau_init):
+    with pytest.raises(ValueError, match='tau_init'):
+        Config(tau_init=tau_init).validate()

@@ -25,6 +25,8 @@ class Config:
     hidden: int = 64               # ours: LSTM / FC width of actor and critic (paper silent);
                                    # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
+    tau_init: float = 0.5          # ours: the randomization level SDC's tau head starts at (the
+                                   # mean's bias is logit(tau_init)); 0.5 = a zero bias
     critic: str = 'q'              # 'q': Q(o, s, a) as in the paper; 'v': V(o, s) (no action input)
     precision: str = 'auto'        # ours: 'bf16' runs the encoder and the cores' input projections
                                    # in bfloat16 (networks.py), 'fp32' all in float32; 'auto' = bf16
@@ -95,6 +97,8 @@ class Config:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if not self.aux_coef >= 0:
             raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
+        if not 0.0 < self.tau_init < 1.0:
+            raise ValueError(f'tau_init must be in (0, 1), got {self.tau_init!r}')
         if not 0.0 <= self.gae_lambda <= 1.0:
             raise ValueError(f'gae_lambda must be in [0, 1], got {self.gae_lambda!r}')
         if self.reward not in REWARDS:
@@ -140,7 +144,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
-          'aux_coef': 0.0}
+          'aux_coef': 0.0, 'tau_init': 0.5}
 
 
 RECIPES = {

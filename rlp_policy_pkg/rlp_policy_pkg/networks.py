@@ -239,6 +239,8 @@ class Agent(nn.Module):
         self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
         self.mu_head = layer_init(nn.Linear(cfg.hidden, ACTION_DIM), 0.01)
+        with torch.no_grad():     # SDC's first episodes are drawn near tau_init (Config)
+            self.mu_head.bias[3] = math.log(cfg.tau_init / (1.0 - cfg.tau_init))
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), float(cfg.init_log_std)))
         critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
