@@ -56,7 +56,7 @@ def build_parser():
     p.add_argument('--curriculum', choices=CURRICULA, type=str.lower, help='default sdc')
     p.add_argument('--frames', type=int, help='total training frames T (default 1e7)')
     p.add_argument('--workers', type=int, help='worker processes N (under torchrun: WORLD_SIZE)')
-    p.add_argument('--envs-per-worker', type=int, help='environments per worker (default 8)')
+    p.add_argument('--envs-per-worker', type=int, help='environments per worker (default 32)')
     p.add_argument('--seed', type=int, help='default 0')
     p.add_argument('--network', choices=NETWORKS, help='lstm (paper), fc, lstm2, lstm3')
     p.add_argument('--encoder', choices=ENCODERS, help='conv (paper) or keypoints (ours)')
