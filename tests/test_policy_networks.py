@@ -250,3 +250,45 @@ def test_sdc_tau_head_starts_at_tau_init(tau_init):
 def test_tau_init_outside_the_open_unit_interval_is_refused(tau_init):
     with pytest.raises(ValueError, match='tau_init'):
         Config(tau_init=tau_init).validate()
+
+
+def test_feature_norm_standardizes_what_varies():
+    """FeatureNorm: after a first update its outputs have mean 0 and std 1 per input (up to
+    the gain cap for inputs that never vary), and later updates move the statistics by `rate`."""
+    from rlp_policy_pkg.networks import FeatureNorm
+    g = torch.Generator().manual_seed(0)
+    x = torch.cat([5.0 + 0.1 * torch.randn(4096, 3, generator=g), torch.full((4096, 1), 0.38)], 1)
+    norm = FeatureNorm(4)
+    torch.testing.assert_close(norm(x), x / (1 + FeatureNorm.EPS) ** 0.5)     # identity at start
+    norm.update(x, rate=0.25)                                               # the first call sets them
+    y = norm(x)
+    torch.testing.assert_close(y[:, :3].mean(0), torch.zeros(3), atol=1e-4, rtol=0)
+    torch.testing.assert_close(y[:, :3].std(0), torch.full((3,), (0.01 / (0.01 + FeatureNorm.EPS)) ** 0.5),
+                               atol=0.01, rtol=0)
+    assert y[:, 3].abs().max() < 1e-4                                       # a constant input is 0
+    norm.update(x + 1.0, rate=0.25)
+    torch.testing.assert_close(norm.mean[:3], x[:, :3].mean(0) + 0.25, atol=1e-4, rtol=0)
+
+
+def test_input_norm_feeds_standardized_features_and_exports_with_the_actor(tmp_path):
+    from rlp_policy_pkg import checkpoint
+    torch.manual_seed(0)
+    cfg = Config(hidden=16, input_norm=True)
+    agent = Agent(cfg)
+    obs, priv, action = batch()
+    agent.update_input_stats(obs, priv, rate=1.0)
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    with torch.no_grad():
+        features, _, _ = agent.actor(obs, starts, agent.initial_state(B)[0])
+    flat = features.reshape(-1, FEATURES)
+    varying = agent.feature_norm.var > 1e-2
+    assert varying.any()
+    torch.testing.assert_close(flat.mean(0), torch.zeros(FEATURES), atol=1e-3, rtol=0)
+    assert abs(float(flat[:, varying].std(0).mean()) - 1.0) < 0.05
+    torch.testing.assert_close(agent.state_norm.mean, priv.reshape(-1, 25).mean(0))
+    # the statistics belong to the actor: a policy checkpoint carries them
+    path = tmp_path / 'policy.pt'
+    checkpoint.save(path, {'format': checkpoint.FORMAT, 'version': checkpoint.VERSION, 'kind': 'policy',
+                           'config': cfg.to_dict(), 'model': agent.state_dict(), 'counters': {}})
+    policy = checkpoint.load_actor(path)
+    torch.testing.assert_close(policy.agent.feature_norm.mean, agent.feature_norm.mean)

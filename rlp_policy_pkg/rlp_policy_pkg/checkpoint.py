@@ -18,7 +18,7 @@ from .networks import Agent
 
 FORMAT = 'rlp-policy-checkpoint'
 VERSION = 1
-ACTOR_PREFIXES = ('cnn.', 'actor_core.', 'mu_head.', 'log_std')
+ACTOR_PREFIXES = ('cnn.', 'feature_norm.', 'actor_core.', 'mu_head.', 'log_std')
 
 
 class CheckpointError(Exception):

@@ -62,6 +62,8 @@ class Config:
                                    # head need not grow to returns of tens; measured in results/README
     bootstrap_truncated: bool = True  # ours: a time-limit end bootstraps from Q(final obs)
 
+    input_norm: bool = False       # ours, optional: the cores' inputs (encoder features, the critic's state)
+                                   # standardized by running statistics (networks.FeatureNorm)
     aux_coef: float = 0.0          # ours, optional: weight of an auxiliary loss on the encoder's
                                    # features predicting PRR's laser centroid and the remaining
                                    # pattern pixel nearest it (networks.Agent.aux_head); 0 = paper
@@ -145,7 +147,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
-          'aux_coef': 0.0, 'tau_init': 0.5}
+          'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False}
 
 
 RECIPES = {

@@ -153,6 +153,40 @@ def make_encoder(encoder, keypoints):
     raise ValueError(f'encoder must be one of {ENCODERS}, got {encoder!r}')
 
 
+class FeatureNorm(nn.Module):
+    """Standardizes each input by running statistics (ours, Config.input_norm).
+
+    On an image that is mostly board and background, the encoder's features are nearly the
+    same in every frame: across frames they vary by ~1 % of their mean (the dot is 2-3 px), so
+    the cores' inputs are dominated by one constant vector, and Adam, moving each of 4608
+    weights by about its rate, moves that direction 4608 times as fast as any informative one
+    (a state-independent drift; a critic that fits nothing). The critic's 25-d state varies by
+    ~0.1 against weights of ~0.015. Subtracting each input's mean and dividing by its spread
+    makes what changes from frame to frame the input. The statistics are buffers, moved by
+    `update` after each PPO update, so a rollout and the update after it see the same numbers.
+    """
+
+    EPS = 1e-3                    # caps the gain at ~30 for features that never vary
+
+    def __init__(self, features):
+        super().__init__()
+        self.register_buffer('mean', torch.zeros(features))
+        self.register_buffer('var', torch.ones(features))
+        self.register_buffer('count', torch.zeros((), dtype=torch.long))
+
+    def forward(self, x):
+        return (x - self.mean) * torch.rsqrt(self.var + self.EPS)
+
+    @torch.no_grad()
+    def update(self, x, rate):
+        """Moves the statistics toward those of `x` (N, F) with weight `rate`; the first call sets them."""
+        rate = 1.0 if int(self.count) == 0 else rate
+        x = x.float()
+        self.mean.mul_(1 - rate).add_(rate * x.mean(0))
+        self.var.mul_(1 - rate).add_(rate * x.var(0, unbiased=False))
+        self.count.add_(1)
+
+
 class LSTMCore(nn.Module):
     """`layers` stacked LSTM layers whose state is zeroed where `starts` is True.
 
@@ -238,6 +272,8 @@ class Agent(nn.Module):
         self.network, self.critic_kind = cfg.network, cfg.critic
         self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
+        self.feature_norm = FeatureNorm(self.features) if cfg.input_norm else None
+        self.state_norm = FeatureNorm(STATE_DIM) if cfg.input_norm else None
         self.mu_head = layer_init(nn.Linear(cfg.hidden, ACTION_DIM), 0.01)
         with torch.no_grad():     # SDC's first episodes are drawn near tau_init (Config)
             self.mu_head.bias[3] = math.log(cfg.tau_init / (1.0 - cfg.tau_init))
@@ -245,6 +281,11 @@ class Agent(nn.Module):
         critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
+        if cfg.input_norm:
+            # the state and action columns get weights for their own width, not 1/sqrt(4637) ones
+            ih = self.critic_core.ih[0].weight
+            with torch.no_grad():
+                ih[:, self.features:] = nn.init.orthogonal_(torch.empty(ih.shape[0], ih.shape[1] - self.features))
         # Ours, optional (Config.aux_coef): laser and next pattern pixel, (x, y) each in [-1, 1],
         # read linearly off the encoder's features, so the encoder learns where things are.
         self.aux_head = layer_init(nn.Linear(self.features, 4), 0.01) if cfg.aux_coef > 0 else None
@@ -281,15 +322,31 @@ class Agent(nn.Module):
         with low_precision(self, obs):
             features = self.cnn(obs.reshape(t * b, *obs.shape[2:]))
         features = features.reshape(t, b, self.features)
+        if self.feature_norm is not None:
+            features = self.feature_norm(features)
         y, state = self.actor_core(features, starts, state)
         return features, self.mu_head(y), state
 
     def critic(self, features, priv, action, starts, state):
         """-> Q (T, B), new critic state. `features` are detached here."""
         dtype = features.dtype              # bfloat16 features: no float32 copy of the input
+        if self.state_norm is not None:
+            priv = self.state_norm(priv)
         parts = [features.detach(), priv.to(dtype)] + ([action.to(dtype)] if self.critic_kind == 'q' else [])
         y, state = self.critic_core(torch.cat(parts, -1), starts, state)
         return self.q_head(y).squeeze(-1) * self.value_std + self.value_mean, state
+
+    @torch.no_grad()
+    def update_input_stats(self, obs, priv, rate, chunk=512):
+        """The FeatureNorms' statistics: the encoder's raw features of `obs` (T, B, 3, 96, 96)
+        and the privileged states `priv` (T, B, 25)."""
+        flat = obs.reshape(-1, *obs.shape[2:])
+        parts = []
+        for i in range(0, flat.shape[0], chunk):
+            with low_precision(self, flat):
+                parts.append(self.cnn(flat[i:i + chunk]).float())
+        self.feature_norm.update(torch.cat(parts), rate)
+        self.state_norm.update(priv.reshape(-1, priv.shape[-1]), rate)
 
     @torch.no_grad()
     def update_value_stats(self, targets, rate):

@@ -143,6 +143,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
                 sums['approx_kl'] += ((ratio - 1) - logratio).mean().item()
                 sums['clip_frac'] += ((ratio - 1).abs() > cfg.clip_eps).float().mean().item()
             n_mb += 1
+    if cfg.input_norm:
+        # after the update: the next rollout and the next update both see these statistics
+        agent.update_input_stats(seqs['obs'], seqs['priv'], VALUE_STATS_RATE)
     metrics = {k: v / max(n_mb, 1) for k, v in sums.items()}
     metrics['explained_variance'] = explained_variance(seqs['q'].flatten(), seqs['targets'].flatten())
     return metrics

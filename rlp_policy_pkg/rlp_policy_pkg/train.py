@@ -41,7 +41,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'aux_coef': 'aux_coef',
              'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
-             'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init'}
+             'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
+             'input_norm': 'input_norm'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
 # What shapes the actor: --init takes these from its checkpoint.
@@ -82,6 +83,9 @@ def build_parser():
     p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
     p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
     p.add_argument('--gae-lambda', type=float, help='GAE lambda (default 0.95, ours)')
+    p.add_argument('--input-norm', action=argparse.BooleanOptionalAction,
+                   help="standardize the encoder's features and the critic's state by running "
+                        "statistics (ours; default off)")
     p.add_argument('--tau-init', type=float,
                    help='SDC: the randomization level the tau head starts at (default 0.5, ours)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
