@@ -74,7 +74,8 @@ class Config:
     # --- run ---
     curriculum: str = 'sdc'
     envs_per_worker: int = 32      # ours: inference on 32 frames at once costs less a frame than
-                                   # on 8 (bench/train_throughput.py); runs before Dec 2026 used 8
+                                   # on 8 (bench/train_throughput.py); earlier runs used 8 and
+                                   # resume with it (their checkpoints hold their config)
     seed: int = 0
     ckpt_every: int = 10           # iterations between checkpoints (and episode restarts, see trainer.py)
     max_steps: int = EPISODE_FRAMES  # frames an episode
