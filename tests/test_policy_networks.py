@@ -112,6 +112,17 @@ def test_critic_gradient_does_not_reach_the_actor():
     assert not {id(p) for p in agent.actor_parameters()} & {id(p) for p in agent.critic_parameters()}
 
 
+def test_a_critic_that_trains_the_encoder_reaches_the_cnn_and_nothing_else_of_the_actor():
+    agent = Agent(Config(hidden=8, critic_trains_encoder=True))
+    obs, priv, action = batch(t=2)
+    starts = torch.zeros(2, B, dtype=torch.bool)
+    _, _, q = agent.evaluate(obs, priv, action, starts, torch.ones(2, B, 4), agent.initial_state(B))
+    q.sum().backward()
+    cnn = {id(p) for p in agent.cnn.parameters()}
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.cnn.parameters())
+    assert all(p.grad is None for p in agent.actor_parameters() if id(p) not in cnn)
+
+
 def test_masked_log_prob_uses_only_the_masked_components():
     mu = torch.zeros(2, 4)
     log_std = torch.zeros(4)

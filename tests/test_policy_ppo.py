@@ -206,6 +206,20 @@ def test_a_frozen_actor_lets_only_the_critic_learn():
     assert all(not torch.equal(a, b) for a, b in zip(actor, trainer.agent.actor_parameters()))
 
 
+def test_encoder_lr_gives_the_cnn_its_own_rate_in_the_actors_adam():
+    agent = Agent(tiny())
+    opt_actor, _ = ppo.make_optimizers(agent, tiny())
+    assert [g['lr'] for g in opt_actor.param_groups] == [tiny().actor_lr]
+    opt_actor, _ = ppo.make_optimizers(agent, tiny(actor_lr=1e-3, encoder_lr=5e-5))
+    encoder, rest = opt_actor.param_groups
+    assert (encoder['lr'], rest['lr']) == (5e-5, 1e-3)
+    assert {id(p) for p in encoder['params']} == {id(p) for p in agent.cnn.parameters()}
+    assert ({id(p) for p in encoder['params'] + rest['params']}
+            == {id(p) for p in agent.actor_parameters()})
+    with pytest.raises(ValueError, match='encoder_lr'):
+        tiny(encoder_lr=0.0).validate()
+
+
 def test_the_auxiliary_loss_teaches_the_encoder_where_things_are():
     """aux_coef > 0: the rollout keeps PRR's laser and next pattern pixel as [-1, 1] targets
     and the update lowers the head's error on them; aux_coef = 0 builds no head (the paper)."""

@@ -5,6 +5,7 @@ the entropy weight; eq. 10 fixes c1 and c2; eqs. 12-13 fix beta. Everything else
 choice where the paper is silent, marked "ours".
 """
 import dataclasses
+from typing import Optional
 
 from rlp_description.episodes import EPISODE_FRAMES
 from rlp_perception_pkg.reward import REWARD_TERMS
@@ -47,6 +48,8 @@ class Config:
     c1: float = 1.0                # weight of the squared Bellman error L^QF
     c2: float = 0.01               # weight of the entropy bonus S
     actor_lr: float = 5e-5         # CNN, actor core, mean head and log sigma
+    encoder_lr: Optional[float] = None  # ours, optional: the CNN's own rate (None: actor_lr), e.g.
+                                   # a slow encoder the critic trains beside a faster actor core
     actor_frozen_frames: int = 0   # ours: the actor is not updated for this many frames, so a fresh
                                    # critic learns the values of an --init actor before it steers it
     critic_lr: float = 1e-3        # critic core and Q head
@@ -62,6 +65,9 @@ class Config:
                                    # head need not grow to returns of tens; measured in results/README
     bootstrap_truncated: bool = True  # ours: a time-limit end bootstraps from Q(final obs)
 
+    critic_trains_encoder: bool = False  # ours, optional: the critic's loss also trains the encoder,
+                                   # at the actor's rate (eq. 10's sum through the one Actor-CNN);
+                                   # False: the critic reads detached features (networks.py)
     input_norm: bool = False       # ours, optional: the cores' inputs (encoder features, the critic's state)
                                    # standardized by running statistics (networks.FeatureNorm)
     aux_coef: float = 0.0          # ours, optional: weight of an auxiliary loss on the encoder's
@@ -103,6 +109,8 @@ class Config:
             raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
         if not 0.0 < self.tau_init < 1.0:
             raise ValueError(f'tau_init must be in (0, 1), got {self.tau_init!r}')
+        if self.encoder_lr is not None and not self.encoder_lr > 0:
+            raise ValueError(f'encoder_lr must be > 0 (or None: actor_lr), got {self.encoder_lr!r}')
         if not 0.0 <= self.gae_lambda <= 1.0:
             raise ValueError(f'gae_lambda must be in [0, 1], got {self.gae_lambda!r}')
         if self.reward not in REWARDS:
@@ -148,7 +156,8 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
-          'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False}
+          'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
+          'critic_trains_encoder': False, 'encoder_lr': None}
 
 
 RECIPES = {

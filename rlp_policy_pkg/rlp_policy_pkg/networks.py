@@ -270,6 +270,7 @@ class Agent(nn.Module):
         super().__init__()
         cfg = cfg or Config()
         self.network, self.critic_kind = cfg.network, cfg.critic
+        self.critic_trains_encoder = cfg.critic_trains_encoder
         self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
         self.feature_norm = FeatureNorm(self.features) if cfg.input_norm else None
@@ -328,11 +329,14 @@ class Agent(nn.Module):
         return features, self.mu_head(y), state
 
     def critic(self, features, priv, action, starts, state):
-        """-> Q (T, B), new critic state. `features` are detached here."""
+        """-> Q (T, B), new critic state. `features` are detached here unless the critic
+        trains the encoder (Config.critic_trains_encoder)."""
         dtype = features.dtype              # bfloat16 features: no float32 copy of the input
         if self.state_norm is not None:
             priv = self.state_norm(priv)
-        parts = [features.detach(), priv.to(dtype)] + ([action.to(dtype)] if self.critic_kind == 'q' else [])
+        if not self.critic_trains_encoder:
+            features = features.detach()
+        parts = [features, priv.to(dtype)] + ([action.to(dtype)] if self.critic_kind == 'q' else [])
         y, state = self.critic_core(torch.cat(parts, -1), starts, state)
         return self.q_head(y).squeeze(-1) * self.value_std + self.value_mean, state
 

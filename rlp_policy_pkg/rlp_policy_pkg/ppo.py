@@ -152,7 +152,13 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
 
 
 def make_optimizers(agent, cfg):
-    """Adam for the actor (CNN, core, head, log sigma) and for the critic, at their own rates."""
+    """Adam for the actor (CNN, core, head, log sigma) and for the critic, at their own rates;
+    with cfg.encoder_lr the CNN is a parameter group of the actor's Adam at that rate."""
+    actor = agent.actor_parameters()
+    if cfg.encoder_lr is not None:
+        encoder = {id(p) for p in agent.cnn.parameters()}
+        actor = [{'params': [p for p in actor if id(p) in encoder], 'lr': cfg.encoder_lr},
+                 {'params': [p for p in actor if id(p) not in encoder]}]
     # fused: one vectorized pass per step, 4x faster than the default on CPU, same arithmetic
-    return (torch.optim.Adam(agent.actor_parameters(), lr=cfg.actor_lr, eps=cfg.adam_eps, fused=True),
+    return (torch.optim.Adam(actor, lr=cfg.actor_lr, eps=cfg.adam_eps, fused=True),
             torch.optim.Adam(agent.critic_parameters(), lr=cfg.critic_lr, eps=cfg.adam_eps, fused=True))

@@ -42,7 +42,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
-             'input_norm': 'input_norm'}
+             'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
+             'encoder_lr': 'encoder_lr'}
 # ...of which a resumed run may change these (the rest must match the checkpoint).
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
 # What shapes the actor: --init takes these from its checkpoint.
@@ -82,10 +83,14 @@ def build_parser():
                    help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")
     p.add_argument('--q-target', choices=('td0', 'lambda'), help='td0: eq. 9 (default); lambda: GAE return')
     p.add_argument('--actor-lr', type=float, help='default 5e-5 (paper)')
+    p.add_argument('--encoder-lr', type=float, help="the encoder's own rate (default: --actor-lr; ours)")
     p.add_argument('--gae-lambda', type=float, help='GAE lambda (default 0.95, ours)')
     p.add_argument('--input-norm', action=argparse.BooleanOptionalAction,
                    help="standardize the encoder's features and the critic's state by running "
                         "statistics (ours; default off)")
+    p.add_argument('--critic-trains-encoder', action=argparse.BooleanOptionalAction,
+                   help="the critic's loss also trains the encoder, at the actor's rate "
+                        "(ours; default off: the critic reads detached features)")
     p.add_argument('--tau-init', type=float,
                    help='SDC: the randomization level the tau head starts at (default 0.5, ours)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
