@@ -281,6 +281,22 @@ def test_feature_norm_standardizes_what_varies():
     torch.testing.assert_close(norm.mean[:3], x[:, :3].mean(0) + 0.25, atol=1e-4, rtol=0)
 
 
+@pytest.mark.parametrize('network', ['fc', 'lstm', 'lstm2'])
+def test_input_norm_builds_every_network_and_gives_the_critic_state_columns_their_own_scale(network):
+    agent = Agent(Config(hidden=16, network=network, input_norm=True))
+    weight = agent.critic_core.input_layer.weight
+    state_cols = weight[:, FEATURES:]
+    # an orthogonal init for the 29 state and action columns alone: singular values all 1
+    singular = torch.linalg.svdvals(state_cols)
+    torch.testing.assert_close(singular, torch.ones_like(singular))
+    assert weight[:, :FEATURES].norm(dim=0).mean() < 0.2
+    obs, priv, action = batch()
+    agent.update_input_stats(obs, priv, rate=1.0)
+    _, _, q = agent.evaluate(obs, priv, action, torch.zeros(T, B, dtype=torch.bool),
+                             torch.ones(T, B, 4), agent.initial_state(B))
+    assert q.shape == (T, B) and torch.isfinite(q).all()
+
+
 def test_input_norm_feeds_standardized_features_and_exports_with_the_actor(tmp_path):
     from rlp_policy_pkg import checkpoint
     torch.manual_seed(0)

@@ -11,6 +11,8 @@
 The critic reads the actor's features *detached*: the critic learns 20x faster (lr 1e-3 vs 5e-5)
 and would otherwise reshape the CNN at the critic's rate; detached, the two optimizers own
 disjoint parameters, so eq. 10's sum splits exactly into an actor and a critic step.
+Config.critic_trains_encoder (ours, optional) lets the critic's loss reach the CNN, applied at
+the actor's (or Config.encoder_lr's) rate: the encoder then learns what the value needs too.
 
 Recurrent cores take `starts` (T, B) bool: where True, the state is zeroed before that frame,
 so one sequence may span several episodes and a rollout step (T = 1) and a training sequence
@@ -204,6 +206,10 @@ class LSTMCore(nn.Module):
         for ih in self.ih:                       # forget gate bias 1 (gate order i, f, g, o)
             nn.init.constant_(ih.bias[hidden:2 * hidden], 1.0)
 
+    @property
+    def input_layer(self):
+        return self.ih[0]
+
     def initial_state(self, n, device=None):
         z = torch.zeros(self.layers, n, self.hidden, device=device)
         return z, z.clone()
@@ -235,6 +241,10 @@ class FCCore(nn.Module):
     def __init__(self, inputs, hidden):
         super().__init__()
         self.fc = layer_init(nn.Linear(inputs, hidden))
+
+    @property
+    def input_layer(self):
+        return self.fc
 
     def initial_state(self, n, device=None):
         z = torch.zeros(1, n, 1, device=device)
@@ -284,7 +294,7 @@ class Agent(nn.Module):
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
         if cfg.input_norm:
             # the state and action columns get weights for their own width, not 1/sqrt(4637) ones
-            ih = self.critic_core.ih[0].weight
+            ih = self.critic_core.input_layer.weight
             with torch.no_grad():
                 ih[:, self.features:] = nn.init.orthogonal_(torch.empty(ih.shape[0], ih.shape[1] - self.features))
         # Ours, optional (Config.aux_coef): laser and next pattern pixel, (x, y) each in [-1, 1],
