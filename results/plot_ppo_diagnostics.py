@@ -1,7 +1,7 @@
 """The PPO runs' critic and policy diagnostics per iteration, beside each other (issue 14).
 
     python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
-        --out results/training/figures_ppo/diagnostics.png
+        --out results/training/figures_ppo/diagnostics.png [--return]
 """
 import argparse
 import csv
@@ -20,16 +20,19 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('logs', nargs='+')
     p.add_argument('--out', required=True)
+    p.add_argument('--return', dest='with_return', action='store_true',
+                   help="add a panel of the episodes' return (the toy env's measure)")
     args = p.parse_args()
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(7, 11), sharex=True)
+    panels = PANELS + ((('episode_reward', 'episode return'),) if args.with_return else ())
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.2 * len(panels)), sharex=True)
     for path in args.logs:
         with open(path, newline='') as f:
             rows = list(csv.DictReader(f))
         frames = [int(r['frames']) for r in rows]
         label = os.path.basename(os.path.dirname(path))
-        for ax, (key, _) in zip(axes, PANELS):
+        for ax, (key, _) in zip(axes, panels):
             ax.plot(frames, [float(r[key]) for r in rows], label=label, linewidth=1)
-    for ax, (_, title) in zip(axes, PANELS):
+    for ax, (_, title) in zip(axes, panels):
         ax.set_ylabel(title, fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
