@@ -6,6 +6,9 @@ For a `train --env toy` checkpoint, on 256 fresh scenes at tau = 1:
   - for a Q critic, the same cosine for dQ/da at the mean (does Q know which way is better?);
   - how well a linear read-out of the encoder's features predicts that direction (R^2 on
     held-out scenes): can the features carry what the actor needs?
+  - on one rollout of the training's own size (GAE as in training): the correlation between the
+    normalized advantage and the action noise along, and across, the direction to the square
+    (the signal PPO has to follow), and the mean action's component along that direction;
   - 100 steps with mean actions and with sampled ones on 128 scenes: the remaining distance
     (of the start's 48 px) after 1, 10, 30 and 100 frames, the share of episodes still inside
     the picture, and the return.
@@ -17,8 +20,10 @@ import argparse
 import numpy as np
 import torch
 
+from rlp_policy_pkg import ppo
 from rlp_policy_pkg.config import Config
 from rlp_policy_pkg.networks import POSITION_MASK, Agent
+from rlp_policy_pkg.rollout import RolloutCollector
 from rlp_policy_pkg.toy_env import ToyVectorEnv
 
 
@@ -65,6 +70,28 @@ def direction_probe(agent, cfg):
     print(f'linear read-out of the features -> direction: R^2 {float(1 - err / total):.3f} (held-out)')
 
 
+def advantage_probe(agent, cfg, seed=11):
+    env = ToyVectorEnv(cfg.envs_per_worker, tau=1.0, seed=seed)
+    collector = RolloutCollector(env, agent, cfg)
+    collector.restart(seed)
+    buf, _ = collector.collect(cfg.steps_per_env())
+    values, boot = ppo.baseline(cfg, buf)
+    adv = ppo.gae(buf['rewards'], values, boot, buf['dones'], cfg.gamma, cfg.gae_lambda)
+    adv = (adv - adv.mean()) / adv.std()
+    to_goal = (buf['priv'][..., 2:4] - buf['priv'][..., 0:2]) * 96       # state: dot, goal / 96
+    far = to_goal.norm(dim=-1) > 3                                       # px
+    unit = to_goal / to_goal.norm(dim=-1, keepdim=True).clamp_min(1e-6)
+    first = (buf['state0'][0][0], buf['state0'][1][0])     # the actor's (h, c) at the rollout's start
+    with torch.no_grad():
+        _, mu, _ = agent.actor(buf['obs'], buf['starts'], first)
+    noise = buf['actions'][..., :2] - mu[..., :2]
+    along = (noise * unit).sum(-1)
+    across = noise[..., 0] * unit[..., 1] - noise[..., 1] * unit[..., 0]
+    corr = [float(torch.corrcoef(torch.stack([adv[far], x[far]]))[0, 1]) for x in (along, across)]
+    print(f'advantage vs action noise: correlation {corr[0]:.3f} along the way to the square, '
+          f'{corr[1]:.3f} across it; mean action along it {float((mu[..., :2] * unit).sum(-1)[far].mean()):.3f}')
+
+
 def rollout_probe(agent, deterministic, n=128, seed=5):
     torch.manual_seed(0)
     env = ToyVectorEnv(n, tau=1.0, seed=seed, end_prob=0.0, max_steps=10 ** 6)
@@ -94,6 +121,7 @@ def main():
     torch.set_num_threads(1)
     agent, cfg = load(args.checkpoint)
     direction_probe(agent, cfg)
+    advantage_probe(agent, cfg)
     for deterministic in (True, False):
         rollout_probe(agent, deterministic)
 
