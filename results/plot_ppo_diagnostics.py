@@ -1,7 +1,7 @@
 """The PPO runs' critic and policy diagnostics per iteration, beside each other (issue 14).
 
     python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
-        --out results/training/figures_ppo/diagnostics.png [--return]
+        --out results/training/figures_ppo/diagnostics.png [--return] [--tau]
 """
 import argparse
 import csv
@@ -22,8 +22,10 @@ def main():
     p.add_argument('--out', required=True)
     p.add_argument('--return', dest='with_return', action='store_true',
                    help="add a panel of the episodes' return (the toy env's measure)")
+    p.add_argument('--tau', action='store_true', help="add a panel of the tau SDC's policy chose")
     args = p.parse_args()
     panels = PANELS + ((('episode_reward', 'episode return'),) if args.with_return else ())
+    panels += (('tau_chosen', 'tau chosen (SDC)'),) if args.tau else ()
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.2 * len(panels)), sharex=True)
     for path in args.logs:
         with open(path, newline='') as f:
