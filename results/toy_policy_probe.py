@@ -20,16 +20,15 @@ import argparse
 import numpy as np
 import torch
 
-from rlp_policy_pkg import ppo
-from rlp_policy_pkg.config import Config
+from rlp_policy_pkg import checkpoint, ppo
 from rlp_policy_pkg.networks import POSITION_MASK, Agent
 from rlp_policy_pkg.rollout import RolloutCollector
 from rlp_policy_pkg.toy_env import ToyVectorEnv
 
 
 def load(path):
-    ckpt = torch.load(path, weights_only=True)
-    cfg = Config.from_dict(ckpt['config'])
+    ckpt = checkpoint.load(path, kind='train')          # validated, config as a Config
+    cfg = ckpt['config']
     agent = Agent(cfg)
     agent.load_state_dict(ckpt['model'])
     return agent.set_precision(cfg.precision).eval(), cfg
@@ -71,6 +70,7 @@ def direction_probe(agent, cfg):
 
 
 def advantage_probe(agent, cfg, seed=11):
+    torch.manual_seed(seed)                              # the rollout's action noise
     env = ToyVectorEnv(cfg.envs_per_worker, tau=1.0, seed=seed)
     collector = RolloutCollector(env, agent, cfg)
     collector.restart(seed)
