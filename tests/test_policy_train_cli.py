@@ -261,6 +261,30 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
     assert (params.w_p, params.w_c, params.w_m) == (1.0, 0.0, 0.0)
 
 
+def test_resume_may_anneal_the_rates_and_c2_but_not_add_an_encoder_group(tmp_path, capsys):
+    out = str(tmp_path / 'run')
+    assert main(TOY + ['--out', out, '--frames', '96', '--actor-lr', '3e-4', '--encoder-lr', '5e-5']) == 0
+    before = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
+    assert main(TOY + ['--out', out, '--frames', '192', '--resume', '--actor-lr', '1e-5',
+                       '--encoder-lr', '2e-6', '--critic-lr', '3e-4', '--c2', '0']) == 0
+    ckpt = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
+    cfg = ckpt['config']
+    assert (cfg.actor_lr, cfg.encoder_lr, cfg.critic_lr, cfg.c2) == (1e-5, 2e-6, 3e-4, 0.0)
+    assert [g['lr'] for g in ckpt['optim_actor']['param_groups']] == [2e-6, 1e-5]
+    assert [g['lr'] for g in ckpt['optim_critic']['param_groups']] == [3e-4]
+    assert ckpt['counters']['iteration'] == 2
+    # Adam's moments carried on: the step count is the whole run's, not the resumed part's
+    step = lambda c: max(float(s['step']) for s in c['optim_critic']['state'].values())
+    assert step(ckpt) == 2 * step(before)
+    capsys.readouterr()
+    plain = str(tmp_path / 'plain')
+    assert main(TOY + ['--out', plain, '--frames', '96']) == 0
+    assert main(TOY + ['--out', plain, '--frames', '192', '--resume', '--encoder-lr', '5e-5']) == 2
+    err = capsys.readouterr().err
+    assert 'encoder_lr' in err and len(err.strip().splitlines()) == 1
+    assert main(TOY + ['--out', plain, '--frames', '192', '--resume', '--hidden', '16']) == 2
+
+
 def test_keep_every_keeps_one_actor_per_frame_bucket(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '480', '--ckpt-every', '1',

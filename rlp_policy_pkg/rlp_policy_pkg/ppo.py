@@ -162,3 +162,13 @@ def make_optimizers(agent, cfg):
     # fused: one vectorized pass per step, 4x faster than the default on CPU, same arithmetic
     return (torch.optim.Adam(actor, lr=cfg.actor_lr, eps=cfg.adam_eps, fused=True),
             torch.optim.Adam(agent.critic_parameters(), lr=cfg.critic_lr, eps=cfg.adam_eps, fused=True))
+
+
+def set_learning_rates(opt_actor, opt_critic, cfg):
+    """The config's rates on optimizers restored from a checkpoint, whose saved groups carry
+    the rates they were trained at (a resumed run may change them)."""
+    actor_groups = opt_actor.param_groups
+    if cfg.encoder_lr is not None:
+        actor_groups[0]['lr'] = cfg.encoder_lr
+    actor_groups[-1]['lr'] = cfg.actor_lr
+    opt_critic.param_groups[0]['lr'] = cfg.critic_lr

@@ -4,6 +4,7 @@
     python -m rlp_policy_pkg.train --curriculum sdc --workers 2 ...        # spawns 2 workers
     torchrun --nproc-per-node 2 -m rlp_policy_pkg.train --curriculum sdc ...
     ros2 run rlp_policy_pkg train --out runs/sdc --resume                 # continue exactly
+    ros2 run rlp_policy_pkg train --out runs/sdc --resume --actor-lr 5e-6 # continue, annealed
     ros2 run rlp_policy_pkg train --init runs/imitation/best.pt ...       # PPO from an imitation actor
 
 The command line: it builds the Config from --recipe and the flags, checks them against a
@@ -44,8 +45,10 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
              'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
              'encoder_lr': 'encoder_lr'}
-# ...of which a resumed run may change these (the rest must match the checkpoint).
-RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision')
+# ...of which a resumed run may change these (the rest must match the checkpoint). The rates
+# and c2 anneal a run: its critic and Adam's moments carry on, only the step sizes change.
+RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
+                     'encoder_lr', 'c2')
 # What shapes the actor: --init takes these from its checkpoint.
 ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden')
 
@@ -105,7 +108,8 @@ def build_parser():
                                       '(default: the learned set)')
     p.add_argument('--out', default=None, help='output directory (default runs/<curriculum>_s<seed>)')
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
-                   help='continue from CHECKPOINT (default: OUT/checkpoint.pt)')
+                   help='continue from CHECKPOINT (default: OUT/checkpoint.pt); only --frames, '
+                        '--ckpt-every, --precision, the rates and --c2 may differ from its run')
     p.add_argument('--init', metavar='CHECKPOINT',
                    help="start the actor from this checkpoint's actor (e.g. an imitation "
                         'policy.pt); its network, encoder and width are used, the critic starts fresh')
@@ -147,6 +151,10 @@ def with_resume(overrides, path):
         if field not in RESUME_MAY_CHANGE and getattr(saved, field) != value:
             raise ValueError(f'checkpoint {path} was trained with {field}={getattr(saved, field)!r}, '
                              f'this run asks for {value!r}')
+    if 'encoder_lr' in overrides and (overrides['encoder_lr'] is None) != (saved.encoder_lr is None):
+        # the CNN is its own Adam group only with an encoder rate: the groups must match
+        raise ValueError(f'checkpoint {path} was trained with encoder_lr={saved.encoder_lr!r}; a '
+                         f'resumed run may change the encoder rate but not add or drop it')
     return ckpt, dataclasses.replace(saved, **{f: v for f, v in overrides.items()
                                                if f in RESUME_MAY_CHANGE})
 

@@ -202,6 +202,7 @@ class Trainer:
                 self.opt_critic.load_state_dict(ckpt['optim_critic'])
             except (ValueError, KeyError, RuntimeError) as exc:
                 raise ckpt_io.CheckpointError(f'checkpoint {path}: optimizer state does not fit: {exc}') from None
+            ppo.set_learning_rates(self.opt_actor, self.opt_critic, self.cfg)
         try:
             self.curriculum.load_state_dict(ckpt['curriculum'])
         except ValueError as exc:
