@@ -85,6 +85,7 @@ def main():
     p.add_argument('--seed', type=int, default=900_000, help='base of the evaluation scene seeds')
     p.add_argument('--out', required=True, help='the figure (png)')
     p.add_argument('--plot-only', action='store_true', help='evaluate nothing new')
+    p.add_argument('--ymax', type=float, default=1.02, help='top of the y axis (fine-tuning: ~0.2)')
     args = p.parse_args()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for k, run in enumerate(args.runs):
@@ -104,10 +105,11 @@ def main():
                     label=f'{label}: learned, tau = 1')
             ax.plot(x, [float(r['unlearned_remaining_gt']) for r in rows], 's--', color=color,
                     label=f'{label}: unlearned, tau = 1')
-    ax.axhline(0.128, color='k', linestyle=':', linewidth=1, label="paper's SDC, learned, tau = 1")
+    if args.ymax > 0.128:
+        ax.axhline(0.128, color='k', linestyle=':', linewidth=1, label="paper's SDC, learned, tau = 1")
     ax.set_xlabel('training frames')
     ax.set_ylabel('remaining ratio (ground truth)')
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(0, args.ymax)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
