@@ -274,8 +274,9 @@ def test_resume_may_anneal_the_rates_and_c2_but_not_add_an_encoder_group(tmp_pat
     assert [g['lr'] for g in ckpt['optim_critic']['param_groups']] == [3e-4]
     assert ckpt['counters']['iteration'] == 2
     # Adam's moments carried on: the step count is the whole run's, not the resumed part's
-    step = lambda c: max(float(s['step']) for s in c['optim_critic']['state'].values())
-    assert step(ckpt) == 2 * step(before)
+    def adam_steps(c):
+        return max(float(s['step']) for s in c['optim_critic']['state'].values())
+    assert adam_steps(ckpt) == 2 * adam_steps(before)
     capsys.readouterr()
     plain = str(tmp_path / 'plain')
     assert main(TOY + ['--out', plain, '--frames', '96']) == 0
