@@ -151,24 +151,29 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     return metrics
 
 
+def actor_group_rates(cfg):
+    """The rate of each group of the actor's Adam: with cfg.encoder_lr the CNN is a group of
+    its own, first."""
+    return [cfg.actor_lr] if cfg.encoder_lr is None else [cfg.encoder_lr, cfg.actor_lr]
+
+
 def make_optimizers(agent, cfg):
     """Adam for the actor (CNN, core, head, log sigma) and for the critic, at their own rates;
     with cfg.encoder_lr the CNN is a parameter group of the actor's Adam at that rate."""
     actor = agent.actor_parameters()
+    groups = [actor]
     if cfg.encoder_lr is not None:
         encoder = {id(p) for p in agent.cnn.parameters()}
-        actor = [{'params': [p for p in actor if id(p) in encoder], 'lr': cfg.encoder_lr},
-                 {'params': [p for p in actor if id(p) not in encoder]}]
+        groups = [[p for p in actor if id(p) in encoder], [p for p in actor if id(p) not in encoder]]
+    actor_groups = [{'params': g, 'lr': lr} for g, lr in zip(groups, actor_group_rates(cfg))]
     # fused: one vectorized pass per step, 4x faster than the default on CPU, same arithmetic
-    return (torch.optim.Adam(actor, lr=cfg.actor_lr, eps=cfg.adam_eps, fused=True),
+    return (torch.optim.Adam(actor_groups, lr=cfg.actor_lr, eps=cfg.adam_eps, fused=True),
             torch.optim.Adam(agent.critic_parameters(), lr=cfg.critic_lr, eps=cfg.adam_eps, fused=True))
 
 
 def set_learning_rates(opt_actor, opt_critic, cfg):
     """The config's rates on optimizers restored from a checkpoint, whose saved groups carry
     the rates they were trained at (a resumed run may change them)."""
-    actor_groups = opt_actor.param_groups
-    if cfg.encoder_lr is not None:
-        actor_groups[0]['lr'] = cfg.encoder_lr
-    actor_groups[-1]['lr'] = cfg.actor_lr
+    for group, lr in zip(opt_actor.param_groups, actor_group_rates(cfg), strict=True):
+        group['lr'] = lr
     opt_critic.param_groups[0]['lr'] = cfg.critic_lr
