@@ -100,8 +100,8 @@ def rollout_probe(agent, deterministic, n=128, seed=5):
     mask = torch.tensor(POSITION_MASK).expand(n, 4)
     alive, ret, marks = np.ones(n, bool), np.zeros(n), []
     for t in range(1, 101):
-        action, _, _, _, state = agent.step(torch.as_tensor(obs), torch.as_tensor(info['state']),
-                                            starts, state, mask, deterministic=deterministic)
+        action, _, _, _, state, _ = agent.step(torch.as_tensor(obs), torch.as_tensor(info['state']),
+                                               starts, state, mask, deterministic=deterministic)
         starts = torch.zeros(n, dtype=torch.bool)
         obs, reward, terminated, _, info = env.step(action.numpy())
         ret += reward * alive

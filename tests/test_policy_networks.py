@@ -1,5 +1,7 @@
 """The actor-critic of docs/design.md section 6: shapes, variants, episode resets, detached
 features."""
+import math
+
 import pytest
 import torch
 
@@ -38,7 +40,7 @@ def test_shapes_of_every_variant(network):
     mask = torch.ones(T, B, 4)
     logp, entropy, q2 = agent.evaluate(obs, priv, action, starts, mask, state)
     assert logp.shape == entropy.shape == q2.shape == (T, B)
-    a, lp, q1, _, _ = agent.step(obs[0], priv[0], starts[0], state, mask[0])
+    a, lp, q1, _, _, _ = agent.step(obs[0], priv[0], starts[0], state, mask[0])
     assert a.shape == (B, 4) and lp.shape == (B,) and q1.shape == (B,)
 
 
@@ -51,8 +53,8 @@ def test_the_baseline_is_q_at_the_mean_action(critic):
     obs, priv, _ = batch(t=1)
     state, mask, starts = agent.initial_state(B), torch.ones(B, 4), torch.zeros(B, dtype=torch.bool)
     torch.manual_seed(1)
-    a, _, q, v, new_state = agent.step(obs[0], priv[0], starts, state, mask)
-    _, _, q_mu, v_mu, _ = agent.step(obs[0], priv[0], starts, state, mask, deterministic=True)
+    a, _, q, v, new_state, _ = agent.step(obs[0], priv[0], starts, state, mask)
+    _, _, q_mu, v_mu, _, _ = agent.step(obs[0], priv[0], starts, state, mask, deterministic=True)
     with torch.no_grad():
         features, mu, _ = agent.actor(obs, starts[None], state[0])
         q_taken, c_state = agent.critic(features, priv, a[None], starts[None], state[1])
@@ -155,6 +157,33 @@ def test_policy_acts_with_the_mean_and_keeps_its_memory():
     assert (a3[0] == a1[0]).all() and not (a3[1] == a1[1]).all()
 
 
+@pytest.mark.parametrize('rho', [0.0, 0.9])
+def test_exploration_noise_is_ar1_with_marginal_sigma_on_the_positions(rho):
+    """Sampling step after step from Agent.exploration, each step given the last one's noise:
+    the position noise has std sigma and lag-1 correlation rho; tau's stays white."""
+    agent = Agent(Config(hidden=8, init_log_std=-0.5, noise_correlation=rho))
+    g = torch.Generator().manual_seed(0)
+    mu = torch.randn(20000, 4, generator=g)
+    noise, history = None, []
+    with torch.no_grad():
+        for _ in range(40):
+            mean, log_std = agent.exploration(mu, noise)
+            action = mean + log_std.exp() * torch.randn(mu.shape, generator=g)
+            noise = action - mu
+            history.append(noise)
+    last, before = history[-1], history[-2]
+    sigma = math.exp(-0.5)
+    torch.testing.assert_close(last.std(0), torch.full((4,), sigma), atol=0.02 * sigma, rtol=0)
+    corr = ((last * before).mean(0) / (last.std(0) * before.std(0))).tolist()
+    assert corr[:3] == pytest.approx([rho] * 3, abs=0.02) and corr[3] == pytest.approx(0.0, abs=0.02)
+
+
+@pytest.mark.parametrize('rho', [-0.1, 1.0, 1.5])
+def test_noise_correlation_outside_zero_to_one_is_refused(rho):
+    with pytest.raises(ValueError, match='noise_correlation'):
+        Config(noise_correlation=rho).validate()
+
+
 # ---- the 'keypoints' encoder (ours) ---------------------------------------------------------
 def test_keypoint_encoder_shapes_critic_width_and_step():
     torch.manual_seed(0)
@@ -166,7 +195,7 @@ def test_keypoint_encoder_shapes_critic_width_and_step():
     state = agent.initial_state(B)
     features, mu, _ = agent.actor(obs, starts, state[0])
     assert features.shape == (T, B, 24) and mu.shape == (T, B, 4)
-    a, lp, q, _, _ = agent.step(obs[0], priv[0], starts[0], state, torch.ones(B, 4))
+    a, lp, q, _, _, _ = agent.step(obs[0], priv[0], starts[0], state, torch.ones(B, 4))
     assert a.shape == (B, 4) and torch.isfinite(lp).all() and torch.isfinite(q).all()
 
 

@@ -119,10 +119,11 @@ def collect(cfg, env, seed=0):
     return agent, buf
 
 
-@pytest.mark.parametrize('network', ['lstm', 'lstm2', 'fc'])
-def test_update_recomputes_the_rollouts_log_probs_and_q_values(network):
-    """Same parameters: the training sequences reproduce the rollout's numbers to 1e-5."""
-    cfg = tiny(network=network, rollout_frames=192)
+@pytest.mark.parametrize('network, rho', [('lstm', 0.0), ('lstm2', 0.0), ('fc', 0.0), ('lstm', 0.9)])
+def test_update_recomputes_the_rollouts_log_probs_and_q_values(network, rho):
+    """Same parameters: the training sequences reproduce the rollout's numbers to 1e-5, with
+    white and with correlated exploration noise (the recorded previous noise is an input)."""
+    cfg = tiny(network=network, rollout_frames=192, noise_correlation=rho)
     env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', end_prob=0.1, seed=3)
     agent, buf = collect(cfg, env)
     seqs = ppo.prepare(cfg, buf)
@@ -132,20 +133,42 @@ def test_update_recomputes_the_rollouts_log_probs_and_q_values(network):
     assert (seqs['state0'][0].abs().sum((0, 2)) > 0).any() or network == 'fc'
     with torch.no_grad():
         logp, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], starts,
-                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])))
+                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
+                                    prev_noise=seqs['prev_noise'])
         torch.testing.assert_close(logp, seqs['logp'], rtol=0, atol=1e-5)
         torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
         idx = torch.tensor([5, 0, 3])                  # a minibatch, as update() takes them
         ah, ac, ch, cc = (s[:, idx] for s in seqs['state0'])
         logp_mb, _, q_mb = agent.evaluate(seqs['obs'][:, idx], seqs['priv'][:, idx],
                                           seqs['actions'][:, idx], starts[:, idx],
-                                          seqs['masks'][:, idx], ((ah, ac), (ch, cc)))
+                                          seqs['masks'][:, idx], ((ah, ac), (ch, cc)),
+                                          prev_noise=seqs['prev_noise'][:, idx])
         torch.testing.assert_close(logp_mb, seqs['logp'][:, idx], rtol=0, atol=1e-5)
         torch.testing.assert_close(q_mb, seqs['q'][:, idx], rtol=0, atol=1e-5)
     # boot_q / boot_v are the next step's recorded Q / V within an episode
     cont = ~buf['dones'][:-1]
     torch.testing.assert_close(buf['boot_q'][:-1][cont], buf['q'][1:][cont])
     torch.testing.assert_close(buf['boot_v'][:-1][cont], buf['v'][1:][cont])
+
+
+def test_correlated_noise_is_carried_within_episodes_and_reset_at_their_starts():
+    """The rollout records each step's previous noise: the last step's action - mu on its
+    position components, zero at an episode's start and after an SDC tau step."""
+    cfg = tiny(rollout_frames=192, noise_correlation=0.9)
+    env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', end_prob=0.1, seed=3)
+    agent, buf = collect(cfg, env)
+    prev = buf['prev_noise']
+    assert (prev[..., 3] == 0).all()
+    assert (prev[buf['starts']] == 0).all() and buf['starts'][1:].any()
+    after_tau = torch.zeros_like(buf['starts'])
+    after_tau[1:] = buf['masks'][:-1, :, 3] == 1
+    assert after_tau.any() and (prev[after_tau] == 0).all()
+    carried = ~buf['starts'][1:] & ~after_tau[1:]
+    assert carried.any() and (prev[1:][carried][:, :3] != 0).all()
+    with torch.no_grad():           # the carried noise is the previous step's action - mu
+        _, mu, _ = agent.actor(buf['obs'], buf['starts'], agent.initial_state(3)[0])
+    noise = (buf['actions'] - mu)[:-1][carried][:, :3]
+    torch.testing.assert_close(prev[1:][carried][:, :3], noise, rtol=0, atol=1e-5)
 
 
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():

@@ -26,6 +26,8 @@ class Config:
     hidden: int = 64               # ours: LSTM / FC width of actor and critic (paper silent);
                                    # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
+    noise_correlation: float = 0.0  # ours, optional: rho of AR(1) exploration noise on the position
+                                   # deltas (networks.Agent.exploration); 0 = white noise (paper)
     tau_init: float = 0.5          # ours: the randomization level SDC's tau head starts at (the
                                    # mean's bias is logit(tau_init)); 0.5 = a zero bias
     critic: str = 'q'              # 'q': Q(o, s, a) as in the paper; 'v': V(o, s) (no action input)
@@ -111,6 +113,8 @@ class Config:
             raise ValueError(f'tau_init must be in (0, 1), got {self.tau_init!r}')
         if self.encoder_lr is not None and not self.encoder_lr > 0:
             raise ValueError(f'encoder_lr must be > 0 (or None: actor_lr), got {self.encoder_lr!r}')
+        if not 0.0 <= self.noise_correlation < 1.0:
+            raise ValueError(f'noise_correlation must be in [0, 1), got {self.noise_correlation!r}')
         if not 0.0 <= self.gae_lambda <= 1.0:
             raise ValueError(f'gae_lambda must be in [0, 1], got {self.gae_lambda!r}')
         if self.reward not in REWARDS:
@@ -157,7 +161,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
-          'critic_trains_encoder': False, 'encoder_lr': None}
+          'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0}
 
 
 RECIPES = {

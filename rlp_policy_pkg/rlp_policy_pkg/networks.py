@@ -280,6 +280,7 @@ class Agent(nn.Module):
         super().__init__()
         cfg = cfg or Config()
         self.network, self.critic_kind = cfg.network, cfg.critic
+        self.noise_correlation = cfg.noise_correlation
         self.critic_trains_encoder = cfg.critic_trains_encoder
         self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
@@ -376,30 +377,53 @@ class Agent(nn.Module):
         self.value_mean.copy_(new_mean)
         self.value_std.copy_(new_std)
 
+    def exploration(self, mu, prev_noise=None):
+        """Mean and log sigma of a step's Gaussian, given the previous step's exploration noise.
+
+        Ours, optional (Config.noise_correlation = rho > 0): the position part of the noise is
+        AR(1), eps_t = rho eps_t-1 + sqrt(1 - rho^2) sigma xi_t, so the step's Gaussian is
+        N(mu + rho eps_t-1, (1 - rho^2) sigma^2) and sigma stays the noise's marginal std. The
+        joints low-pass white noise into a jitter of the dot; correlated noise bends its path
+        for several frames, which is what tracing a stroke needs to explore. eps_t-1 is an
+        input recorded in the rollout, like the observation. rho = 0 is the paper's white noise.
+        """
+        rho = self.noise_correlation
+        if rho == 0.0:
+            return mu, self.log_std
+        position = self.log_std.new_tensor(POSITION_MASK)
+        if prev_noise is not None:
+            mu = mu + rho * prev_noise * position
+        return mu, self.log_std + 0.5 * math.log1p(-rho * rho) * position
+
     @torch.no_grad()
-    def step(self, obs, priv, starts, state, mask, deterministic=False):
-        """One rollout step for B envs: (B, ...) inputs -> action, log-prob, Q, V, new state.
+    def step(self, obs, priv, starts, state, mask, deterministic=False, prev_noise=None):
+        """One rollout step for B envs: (B, ...) inputs -> action, log-prob, Q, V, new state
+        and the action's exploration noise (action - mu; zeros when deterministic).
 
         V is the advantage's baseline: V(o, s) itself for a 'v' critic; for a 'q' critic,
-        Q at the actor's mean action from the same recurrent state, V(s) ~ Q(s, mu(s)).
+        Q at the step's mean action from the same recurrent state, V(s) ~ Q(s, mu(s)).
+        `prev_noise` (B, 4) is the previous step's noise (see exploration).
         """
         a_state, c_state = state
         features, mu, a_state = self.actor(obs[None], starts[None], a_state)
         mu = mu[0]
-        action = mu if deterministic else mu + torch.exp(self.log_std) * torch.randn_like(mu)
-        logp = masked_log_prob(mu, self.log_std, action, mask)
+        mean, log_std = self.exploration(mu, prev_noise)
+        action = mu if deterministic else mean + torch.exp(log_std) * torch.randn_like(mu)
+        logp = masked_log_prob(mean, log_std, action, mask)
         q, c_next = self.critic(features, priv[None], action[None], starts[None], c_state)
         v = q
         if self.critic_kind == 'q':
-            v, _ = self.critic(features, priv[None], mu[None], starts[None], c_state)
-        return action, logp, q[0], v[0], (a_state, c_next)
+            v, _ = self.critic(features, priv[None], mean[None], starts[None], c_state)
+        return action, logp, q[0], v[0], (a_state, c_next), action - mu
 
-    def evaluate(self, obs, priv, action, starts, mask, state, aux=False):
+    def evaluate(self, obs, priv, action, starts, mask, state, aux=False, prev_noise=None):
         """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B),
-        and with aux=True the auxiliary head's predictions (T, B, 4)."""
+        and with aux=True the auxiliary head's predictions (T, B, 4). `prev_noise` (T, B, 4):
+        each step's previous exploration noise, as recorded by the rollout."""
         features, mu, _ = self.actor(obs, starts, state[0])
-        logp = masked_log_prob(mu, self.log_std, action, mask)
-        entropy = masked_entropy(self.log_std, mask)
+        mean, log_std = self.exploration(mu, prev_noise)
+        logp = masked_log_prob(mean, log_std, action, mask)
+        entropy = masked_entropy(log_std, mask)
         q, _ = self.critic(features, priv, action, starts, state[1])
         if aux:
             return logp, entropy, q, self.aux_head(features.float())

@@ -106,7 +106,7 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
             (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
             out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
-                                 ((ah, ac), (ch, cc)), aux=use_aux)
+                                 ((ah, ac), (ch, cc)), aux=use_aux, prev_noise=mb.get('prev_noise'))
             logp, entropy, q = out[:3]
             logratio = logp - mb['logp']
             ratio = logratio.exp()

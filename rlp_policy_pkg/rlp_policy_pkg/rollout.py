@@ -7,7 +7,8 @@ info['tau_step'] marks SDC tau-step observations.
 
 A rollout is time-major: every tensor is (T, E, ...) for T steps of E envs. It records what the
 update needs to recompute the same numbers (obs, privileged state, actions, episode starts,
-log-prob masks and the recurrent state at the start of every seq_len chunk) and what GAE needs
+log-prob masks, each step's previous exploration noise (networks.Agent.exploration) and the
+recurrent state at the start of every seq_len chunk) and what GAE needs
 (rewards, Q, and `boot_q`: the Q of the step after each one, 0 after a terminal step and
 Q(final obs) after a time-limit end; `v` and `boot_v` the same for the advantage's baseline V,
 see Agent.step).
@@ -52,7 +53,7 @@ class RolloutCollector:
         self.n = env.num_envs
         self.position_mask = torch.tensor(POSITION_MASK, device=self.device)
         self.tau_mask = torch.tensor(TAU_MASK, device=self.device)
-        self.obs = self.info = self.starts = self.rstate = self.aux = None
+        self.obs = self.info = self.starts = self.rstate = self.aux = self.noise = None
         self.env_time = self.infer_time = 0.0
 
     def restart(self, seed):
@@ -61,6 +62,7 @@ class RolloutCollector:
         self._set_current(obs, info)
         self.starts = torch.ones(self.n, dtype=torch.bool, device=self.device)
         self.rstate = self.agent.initial_state(self.n, self.device)
+        self.noise = torch.zeros((self.n, 4), device=self.device)
 
     def _set_current(self, obs, info):
         self.obs = torch.as_tensor(np.asarray(obs), device=self.device)
@@ -80,6 +82,7 @@ class RolloutCollector:
             'priv': torch.zeros((steps, n, self.priv.shape[1]), device=dev),
             'actions': torch.zeros((steps, n, 4), device=dev),
             'masks': torch.zeros((steps, n, 4), device=dev),
+            'prev_noise': torch.zeros((steps, n, 4), device=dev),
             'starts': torch.zeros((steps, n), dtype=torch.bool, device=dev),
             'logp': torch.zeros((steps, n), device=dev),
             'q': torch.zeros((steps, n), device=dev),
@@ -101,14 +104,16 @@ class RolloutCollector:
                 for k, s in enumerate((*self.rstate[0], *self.rstate[1])):
                     chunk_state[k].append(s.clone())
             t0 = time.perf_counter()
-            action, logp, q, v, self.rstate = agent.step(self.obs, self.priv, self.starts,
-                                                         self.rstate, self.mask)
+            action, logp, q, v, self.rstate, noise = agent.step(
+                self.obs, self.priv, self.starts, self.rstate, self.mask, prev_noise=self.noise)
             if t > 0:
                 self._bootstrap(buf, t - 1, q, v)
             for name, value in (('obs', self.obs), ('priv', self.priv), ('actions', action),
-                                ('masks', self.mask), ('starts', self.starts), ('logp', logp),
-                                ('q', q), ('v', v)):
+                                ('masks', self.mask), ('prev_noise', self.noise),
+                                ('starts', self.starts), ('logp', logp), ('q', q), ('v', v)):
                 buf[name][t] = value
+            # only position steps carry their noise on (a tau step's position part is ignored)
+            self.noise = noise * self.mask * self.position_mask
             if cfg.aux_coef > 0:
                 buf['aux'][t] = self.aux
             tau_steps = self.mask[:, 3] > 0
@@ -129,11 +134,13 @@ class RolloutCollector:
             self._record_episodes(info, stats)
             self._set_current(obs, info)
             self.starts = torch.as_tensor(done, device=dev)
+            self.noise = torch.where(self.starts[:, None], 0.0, self.noise)
             self.infer_time += t1 - t0 + time.perf_counter() - t2
             self.env_time += t2 - t1
         # Bootstrap the last step from the next frame (its action sampled, state not advanced).
         t0 = time.perf_counter()
-        _, _, q, v, _ = agent.step(self.obs, self.priv, self.starts, self.rstate, self.mask)
+        _, _, q, v, _, _ = agent.step(self.obs, self.priv, self.starts, self.rstate, self.mask,
+                                      prev_noise=self.noise)
         self._bootstrap(buf, steps - 1, q, v)
         self.infer_time += time.perf_counter() - t0
         buf['state0'] = tuple(torch.stack(s) for s in chunk_state)   # (C, layers, E, H)
@@ -148,7 +155,7 @@ class RolloutCollector:
 
     def _final_q(self, which, info):
         """Q(final obs, a ~ pi) and V(final obs) for envs in `which` (zeros elsewhere),
-        continuing their pre-reset state."""
+        continuing their pre-reset recurrent state and exploration noise."""
         idx = np.flatnonzero(which)
         obs_list = _per_env_final(info, 'final_obs', self.n)
         state_list = _per_env_final(info, 'final_state', self.n)
@@ -165,7 +172,8 @@ class RolloutCollector:
         state = ((ah[:, sel], ac[:, sel]), (ch[:, sel], cc[:, sel]))
         starts = torch.zeros(len(ok), dtype=torch.bool, device=self.device)
         mask = self.position_mask.expand(len(ok), 4)
-        _, _, q, v, _ = self.agent.step(obs, priv, starts, state, mask)
+        _, _, q, v, _, _ = self.agent.step(obs, priv, starts, state, mask,
+                                           prev_noise=self.noise[sel])
         out_q[sel], out_v[sel] = q, v
         return out_q, out_v
 

@@ -44,7 +44,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
              'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
-             'encoder_lr': 'encoder_lr'}
+             'encoder_lr': 'encoder_lr', 'noise_correlation': 'noise_correlation'}
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates
 # and c2 anneal a run: its critic and Adam's moments carry on, only the step sizes change.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
@@ -99,6 +99,9 @@ def build_parser():
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
     p.add_argument('--init-log-std', type=float,
                    help="log sigma of the actions at the start (default 0; with --init it replaces the checkpoint's)")
+    p.add_argument('--noise-correlation', type=float, metavar='RHO',
+                   help='AR(1) correlation of the exploration noise on the position deltas, '
+                        'frame to frame (ours; default 0: white noise, as the paper)')
     p.add_argument('--actor-frozen-frames', type=int,
                    help='frames during which only the critic learns (default 0; for --init)')
     p.add_argument('--critic-lr', type=float, help='default 1e-3 (paper)')
