@@ -20,11 +20,11 @@ ROS_REQUIREMENTS := $(if $(SYSTEM_ROS),requirements-system-ros.txt,requirements-
 CLI_SUBSET := ros2_ws/pypi_ros2cli
 
 # DDS stays on this machine unless the user chose otherwise: every shell that sources the
-# workspace runs config/localhost_dds.sh (appended to install/setup.* after each build).
-DDS_HOOK := RLP_DDS_PROFILE='$(CURDIR)/config/fastdds_localhost.xml'; . '$(CURDIR)/config/localhost_dds.sh'
+# workspace runs config/localhost_dds.sh, rlp_description's colcon environment hook
+# (rlp_description/colcon.pkg, read by colcon-metadata), also after a `colcon build` by hand.
 
 PKGS := rlp_description rlp_sim_pkg rlp_perception_pkg rlp_policy_pkg rlp_driver_pkg
-PKG_META := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg)
+PKG_META := $(foreach p,$(PKGS),$(p)/package.xml $(p)/setup.py $(p)/setup.cfg) rlp_description/colcon.pkg
 
 DEPS_STAMP := $(VENV)/.deps-stamp-$(if $(SYSTEM_ROS),system-ros,pypi-ros)
 BUILD_STAMP := ros2_ws/install/.build-stamp
@@ -52,8 +52,6 @@ endif
 	@touch $@
 
 build: $(BUILD_STAMP)
-	@for f in ros2_ws/install/{,local_}setup.{sh,bash,zsh}; do [ -f $$f ] || continue; \
-		grep -qF 'localhost_dds.sh' $$f || echo "$(DDS_HOOK)" >> $$f; done
 
 $(BUILD_STAMP): $(DEPS_STAMP) $(PKG_META)
 	@echo "[make] colcon build in ros2_ws"

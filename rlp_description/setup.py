@@ -10,6 +10,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         # the project's loopback-only Fast DDS profile, the launch files' default
         ('share/' + package_name + '/config', ['config/fastdds_localhost.xml']),
+        # sourced with the workspace (colcon.pkg's hook): names that profile for DDS
+        ('share/' + package_name + '/environment', ['environment/localhost_dds.sh']),
         ('share/' + package_name, ['package.xml']),
     ],
     include_package_data=True,

@@ -51,10 +51,15 @@ def test_the_workspace_hook_keeps_what_the_user_chose(given, expected):
     assert hook_environment(**given) == expected
 
 
-def test_sourcing_the_workspace_applies_the_hook():
+@pytest.mark.parametrize('shell, setup', [('bash', 'setup.bash'), ('sh', 'setup.sh')])
+def test_sourcing_the_workspace_applies_the_hook(shell, setup):
+    """colcon runs the hook (rlp_description/colcon.pkg): it names the profile rlp_description
+    installed, which is config/fastdds_localhost.xml under --symlink-install."""
     env = {'PATH': os.environ['PATH'], 'HOME': os.environ.get('HOME', '/tmp')}
-    script = (f"source '{REPO / 'ros2_ws' / 'install' / 'setup.bash'}'; "
+    script = (f". '{REPO / 'ros2_ws' / 'install' / setup}'; "
               'echo "$FASTRTPS_DEFAULT_PROFILES_FILE"')
-    out = subprocess.run(['bash', '-c', script], env=env, capture_output=True, text=True,
+    out = subprocess.run([shell, '-c', script], env=env, capture_output=True, text=True,
                          check=True).stdout.strip()
-    assert pathlib.Path(out) == PROFILE
+    installed = REPO / 'ros2_ws' / 'install' / 'rlp_description' / 'share' / 'rlp_description'
+    assert pathlib.Path(out) == installed / 'config' / 'fastdds_localhost.xml'
+    assert pathlib.Path(out).resolve() == PROFILE.resolve()

@@ -1,0 +1,1 @@
+../../config/localhost_dds.sh
