@@ -5,7 +5,9 @@
 For each policy (a name the evaluation CLI takes, or a checkpoint), 20 scenes at tau = 1 with
 mean actions: the mean length of the position part of the action over the first 120 frames,
 each axis clipped to +-4 as the env clips it (1 unit = 2.5 mm), counting only the frames of
-episodes still running, and how many frames that is (of 20 x 120).
+episodes still running, and how many frames that is (of 20 x 120); over the same frames, the
+mean SPR reward a frame and the share of frames that reduce (cover at least one pattern pixel,
+the condition of the combo and miss terms).
 """
 import argparse
 
@@ -24,24 +26,27 @@ def action_speed(name):
         obs, info = env.reset(seed=SEED)
         policy.reset(SCENES)
         alive = np.ones(SCENES, bool)
-        lengths = []
+        lengths, rewards, reduced = [], [], []
         for _ in range(FRAMES):
             action = policy.act(obs, info)
             lengths.append(np.linalg.norm(np.clip(action[:, :3], -4, 4), axis=1)[alive])
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, reward, terminated, truncated, info = env.step(action)
+            rewards.append(np.asarray(reward)[alive])
+            reduced.append((env.reward_fn.combo > 0)[alive])
             alive &= ~(terminated | truncated)
     finally:
         env.close()
     lengths = np.concatenate(lengths)
-    return lengths.mean(), len(lengths)
+    return lengths.mean(), len(lengths), np.concatenate(rewards).mean(), np.concatenate(reduced).mean()
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('policies', nargs='+', help='servo, rl, or checkpoint paths')
     for name in p.parse_args().policies:
-        speed, frames = action_speed(name)
-        print(f'{name}: mean |dx| {speed:.2f} units a frame over {frames} of {SCENES * FRAMES} frames')
+        speed, frames, reward, reduced = action_speed(name)
+        print(f'{name}: mean |dx| {speed:.2f} units a frame over {frames} of {SCENES * FRAMES} '
+              f'frames; reward {reward:.3f} a frame, {reduced:.0%} of frames reduce')
 
 
 if __name__ == '__main__':

@@ -184,6 +184,64 @@ def test_noise_correlation_outside_zero_to_one_is_refused(rho):
         Config(noise_correlation=rho).validate()
 
 
+@pytest.mark.parametrize('network', ['lstm', 'lstm2', 'fc'])
+def test_q_slope_is_dq_da_from_the_recurrent_state_the_taken_actions_left(network):
+    """q_slope against finite differences: change step t's action alone and rerun the critic
+    over the whole sequence; Q at t moves by the slope (in units of value_std)."""
+    torch.manual_seed(0)
+    agent = Agent(Config(network=network, hidden=16)).set_precision('fp32')
+    with torch.no_grad():
+        agent.value_std.fill_(2.0)
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    state = agent.initial_state(B)
+    with torch.no_grad():
+        features, mu, _ = agent.actor(obs, starts, state[0])
+        q, _, trace = agent.critic(features, priv, action, starts, state[1], trace=True)
+        assert trace is not None
+    slope = agent.q_slope(trace, action, mu)
+    assert slope.shape == (T, B, 4) and not slope.requires_grad
+    t, eps = 2, 1e-2
+    numeric = torch.zeros(B, 4)
+    for k in range(4):
+        moved, below = action.clone(), action.clone()
+        moved[t], below[t] = mu[t], mu[t]
+        moved[t, :, k] += eps
+        below[t, :, k] -= eps
+        with torch.no_grad():
+            q_up, _ = agent.critic(features, priv, moved, starts, state[1])
+            q_down, _ = agent.critic(features, priv, below, starts, state[1])
+        numeric[:, k] = (q_up[t] - q_down[t]) / (2 * eps) / agent.value_std
+    assert numeric.norm() > 0
+    assert (slope[t] - numeric).norm() < 0.01 * numeric.norm()
+
+
+def test_the_slope_term_trains_the_actors_mean_and_no_critic_parameter():
+    from rlp_policy_pkg.ppo import deterministic_pg_loss
+    torch.manual_seed(0)
+    agent = Agent(Config(hidden=16))
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    out = agent.evaluate(obs, priv, action, starts, torch.ones(T, B, 4), agent.initial_state(B),
+                         slope=True)
+    mean, slope = out[-2:]
+    loss = deterministic_pg_loss(mean, slope)
+    assert loss.item() == pytest.approx(deterministic_pg_loss(mean, 100 * slope).item(), rel=1e-5)
+    loss.backward()
+    assert all(p.grad is None or (p.grad == 0).all() for p in agent.critic_parameters())
+    assert agent.mu_head.weight.grad.abs().sum() > 0
+    # the gradient on the mean is minus the (unit-RMS) slope: one step of it raises Q
+    (g,) = torch.autograd.grad(deterministic_pg_loss(mean, slope), mean)
+    cos = torch.nn.functional.cosine_similarity(-g.flatten(), slope.flatten(), dim=0)
+    assert cos.item() == pytest.approx(1.0, abs=1e-5)
+
+
+@pytest.mark.parametrize('kw', [dict(dpg_coef=-1.0), dict(dpg_coef=0.5, critic='v')])
+def test_a_bad_dpg_coef_is_refused(kw):
+    with pytest.raises(ValueError, match='dpg_coef'):
+        Config(**kw).validate()
+
+
 # ---- the 'keypoints' encoder (ours) ---------------------------------------------------------
 def test_keypoint_encoder_shapes_critic_width_and_step():
     torch.manual_seed(0)

@@ -237,6 +237,17 @@ def test_init_log_std_replaces_the_checkpoints_sigma(tmp_path):
     torch.testing.assert_close(ckpt['model']['log_std'], torch.full((4,), -1.5))   # frozen: kept
 
 
+def test_the_dpg_term_reaches_the_config_and_the_log(tmp_path):
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out), '--frames', '192', '--dpg-coef', '0.5']) == 0
+    assert checkpoint.load(out / 'checkpoint.pt', kind='train')['config'].dpg_coef == 0.5
+    with open(out / 'progress.csv', newline='') as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 and all(float(r['dpg_loss']) != 0 for r in rows)
+    assert main(TOY + ['--out', str(tmp_path / 'v'), '--frames', '96', '--dpg-coef', '0.5',
+                       '--critic', 'v']) == 2
+
+
 def test_hyperparameter_flags_reach_the_config(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '96', '--c2', '0', '--actor-lr', '3e-4',

@@ -75,6 +75,9 @@ class Config:
     aux_coef: float = 0.0          # ours, optional: weight of an auxiliary loss on the encoder's
                                    # features predicting PRR's laser centroid and the remaining
                                    # pattern pixel nearest it (networks.Agent.aux_head); 0 = paper
+    dpg_coef: float = 0.0          # ours, optional: weight of a deterministic policy gradient beside
+                                   # PPO's: the mean position action moves up the Q critic's dQ/da
+                                   # (ppo.deterministic_pg_loss); 0 = paper
 
     # --- distributed, eqs. 12-13 ---
     beta: float = 0.05             # workers: w <- beta * w_own + (1 - beta) * w_root
@@ -109,6 +112,10 @@ class Config:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if not self.aux_coef >= 0:
             raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
+        if not self.dpg_coef >= 0:
+            raise ValueError(f'dpg_coef must be >= 0, got {self.dpg_coef!r}')
+        if self.dpg_coef > 0 and self.critic != 'q':
+            raise ValueError("dpg_coef > 0 needs the Q critic (critic='q'): a V critic has no dQ/da")
         if not 0.0 < self.tau_init < 1.0:
             raise ValueError(f'tau_init must be in (0, 1), got {self.tau_init!r}')
         if self.encoder_lr is not None and not self.encoder_lr > 0:
@@ -161,7 +168,8 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 # What runs saved before a field existed trained with.
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
-          'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0}
+          'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0,
+          'dpg_coef': 0.0}
 
 
 RECIPES = {

@@ -215,24 +215,49 @@ class LSTMCore(nn.Module):
         return z, z.clone()
 
     def forward(self, x, starts, state):
+        y, state, _ = self.run_traced(x, starts, state, trace=False)
+        return y, state
+
+    def run_traced(self, x, starts, state, trace=True):
+        """forward, plus (with trace) what `branch` needs, detached: the first layer's input
+        gates and every layer's state each step started from, (T, B, ...) each."""
         keep = (~starts).to(torch.float32).unsqueeze(-1)    # (T, B, 1)
-        h_out, c_out = [], []
+        h_out, c_out, gates0, prevs = [], [], None, []
         for layer in range(self.layers):
             with low_precision(self, x):
                 gates_x = self.ih[layer](x).float()        # (T, B, 4H)
+            if layer == 0 and trace:
+                gates0 = gates_x.detach()
             h, c = state[0][layer], state[1][layer]
-            ys = []
+            ys, hs, cs = [], [], []
             # unbind, not gates_x[t]: indexing's backward would build a (T, B, 4H) zero tensor per step
             for gx, k in zip(gates_x.unbind(0), keep.unbind(0)):
                 h, c = h * k, c * k
+                if trace:
+                    hs.append(h.detach())
+                    cs.append(c.detach())
                 i, f, g, o = (gx + self.hh[layer](h)).chunk(4, -1)
                 c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
                 h = torch.sigmoid(o) * torch.tanh(c)
                 ys.append(h)
+            if trace:
+                prevs.append((torch.stack(hs), torch.stack(cs)))
             x = torch.stack(ys)
             h_out.append(h)
             c_out.append(c)
-        return x, (torch.stack(h_out), torch.stack(c_out))
+        return x, (torch.stack(h_out), torch.stack(c_out)), (gates0, prevs)
+
+    def branch(self, trace, delta):
+        """The top layer's output at every step had the first layer's input gates been
+        gates0 + delta, each step from the state it started from (all steps at once)."""
+        gates0, prevs = trace
+        x = None
+        for layer, (h, c) in enumerate(prevs):
+            gx = gates0 + delta if layer == 0 else self.ih[layer](x)
+            i, f, g, o = (gx + self.hh[layer](h)).chunk(4, -1)
+            c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+            x = torch.sigmoid(o) * torch.tanh(c)
+        return x
 
 
 class FCCore(nn.Module):
@@ -251,9 +276,16 @@ class FCCore(nn.Module):
         return z, z.clone()
 
     def forward(self, x, starts, state):
+        y, state, _ = self.run_traced(x, starts, state, trace=False)
+        return y, state
+
+    def run_traced(self, x, starts, state, trace=True):
         with low_precision(self, x):
             y = self.fc(x).float()
-        return torch.relu(y), state
+        return torch.relu(y), state, (y.detach() if trace else None)
+
+    def branch(self, trace, delta):
+        return torch.relu(trace + delta)
 
 
 def make_core(network, inputs, hidden):
@@ -339,17 +371,32 @@ class Agent(nn.Module):
         y, state = self.actor_core(features, starts, state)
         return features, self.mu_head(y), state
 
-    def critic(self, features, priv, action, starts, state):
-        """-> Q (T, B), new critic state. `features` are detached here unless the critic
-        trains the encoder (Config.critic_trains_encoder)."""
+    def critic(self, features, priv, action, starts, state, trace=False):
+        """-> Q (T, B), new critic state (and with trace, what q_slope needs). `features`
+        are detached here unless the critic trains the encoder (Config.critic_trains_encoder)."""
         dtype = features.dtype              # bfloat16 features: no float32 copy of the input
         if self.state_norm is not None:
             priv = self.state_norm(priv)
         if not self.critic_trains_encoder:
             features = features.detach()
         parts = [features, priv.to(dtype)] + ([action.to(dtype)] if self.critic_kind == 'q' else [])
-        y, state = self.critic_core(torch.cat(parts, -1), starts, state)
-        return self.q_head(y).squeeze(-1) * self.value_std + self.value_mean, state
+        y, state, core_trace = self.critic_core.run_traced(torch.cat(parts, -1), starts, state, trace)
+        q = self.q_head(y).squeeze(-1) * self.value_std + self.value_mean
+        return (q, state, core_trace) if trace else (q, state)
+
+    def q_slope(self, core_trace, action, at):
+        """dQ/da at a = `at` (T, B, 4), in the critic's normalized units, each step from the
+        recurrent state the taken actions led to (critic(..., trace=True) with `action`).
+        Nothing here reaches a parameter's gradient: it is a direction for the actor's mean
+        (Config.dpg_coef). The first layer is linear in the action, so Q at another action
+        needs only its gates moved, not a second pass over the 4,637-wide input."""
+        w_action = self.critic_core.input_layer.weight[:, -ACTION_DIM:].detach().float()
+        with torch.enable_grad():
+            at = at.detach().requires_grad_(True)
+            delta = (at - action.detach()) @ w_action.t()
+            q = self.q_head(self.critic_core.branch(core_trace, delta)).squeeze(-1)
+            (slope,) = torch.autograd.grad(q.sum(), at)
+        return slope
 
     @torch.no_grad()
     def update_input_stats(self, obs, priv, rate, chunk=512):
@@ -416,15 +463,23 @@ class Agent(nn.Module):
             v, _ = self.critic(features, priv[None], mean[None], starts[None], c_state)
         return action, logp, q[0], v[0], (a_state, c_next), action - mu
 
-    def evaluate(self, obs, priv, action, starts, mask, state, aux=False, prev_noise=None):
-        """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B),
-        and with aux=True the auxiliary head's predictions (T, B, 4). `prev_noise` (T, B, 4):
-        each step's previous exploration noise, as recorded by the rollout."""
+    def evaluate(self, obs, priv, action, starts, mask, state, aux=False, prev_noise=None,
+                 slope=False):
+        """Training sequences (T, B, ...) from initial `state` -> log-prob, entropy, Q (T, B);
+        then with aux=True the auxiliary head's predictions (T, B, 4), and with slope=True the
+        step's mean (T, B, 4) and dQ/da there (q_slope). `prev_noise` (T, B, 4): each step's
+        previous exploration noise, as recorded by the rollout."""
         features, mu, _ = self.actor(obs, starts, state[0])
         mean, log_std = self.exploration(mu, prev_noise)
         logp = masked_log_prob(mean, log_std, action, mask)
         entropy = masked_entropy(log_std, mask)
-        q, _ = self.critic(features, priv, action, starts, state[1])
+        if slope:
+            q, _, core_trace = self.critic(features, priv, action, starts, state[1], trace=True)
+        else:
+            q, _ = self.critic(features, priv, action, starts, state[1])
+        out = (logp, entropy, q)
         if aux:
-            return logp, entropy, q, self.aux_head(features.float())
-        return logp, entropy, q
+            out += (self.aux_head(features.float()),)
+        if slope:
+            out += (mean, self.q_slope(core_trace, action, mean))
+        return out

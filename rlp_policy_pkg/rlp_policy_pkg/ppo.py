@@ -12,10 +12,12 @@ the action taken already holds that action's effect: E[A_t | s_t, a_t] = 0 for a
 policy gradient has only the critic's errors to follow (results/README, issue 14).
 Log-probabilities use only the components a step acts with (rollout masks): tau alone on SDC
 tau steps, the position deltas elsewhere. With Config.aux_coef > 0 the update also fits the
-auxiliary head (networks.Agent.aux_head) to the rollout's 'aux' targets.
+auxiliary head (networks.Agent.aux_head) to the rollout's 'aux' targets; with Config.dpg_coef
+> 0 it also moves the mean position action up the Q critic's slope (deterministic_pg_loss).
 """
 import torch
 
+from .networks import POSITION_MASK
 from .rollout import to_sequences
 
 VALUE_STATS_RATE = 0.25      # ours: weight of each rollout's targets in the value statistics
@@ -54,6 +56,15 @@ def q_targets(cfg, buf, adv):
 def clipped_surrogate(ratio, adv, clip_eps):
     """-L^CLIP (a loss to minimize), eq. 8, averaged over all entries."""
     return -torch.min(ratio * adv, torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps) * adv).mean()
+
+
+def deterministic_pg_loss(mean, slope):
+    """A loss whose gradient moves each step's mean action up dQ/da (`slope`, the critic held
+    fixed), the deterministic policy gradient (Silver et al. 2014) beside PPO's (ours,
+    Config.dpg_coef). The slope is scaled to unit RMS over the minibatch, so the term's weight
+    does not depend on the units of Q."""
+    slope = slope / (slope.pow(2).sum(-1).mean().sqrt() + 1e-8)
+    return -(mean * slope).sum(-1).mean()
 
 
 def masked_mse(pred, target):
@@ -96,8 +107,10 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     if cfg.value_norm:
         agent.update_value_stats(seqs['targets'], VALUE_STATS_RATE)
     use_aux = cfg.aux_coef > 0 and train_actor
+    use_dpg = cfg.dpg_coef > 0 and train_actor
+    position = torch.tensor(POSITION_MASK, device=seqs['obs'].device)
     sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0,
-            'aux_loss': 0.0}
+            'aux_loss': 0.0, 'dpg_loss': 0.0}
     n_mb = 0
     for _ in range(cfg.epochs):
         perm = torch.randperm(n_seq, device=seqs['obs'].device)
@@ -106,7 +119,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
             (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
             out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
-                                 ((ah, ac), (ch, cc)), aux=use_aux, prev_noise=mb.get('prev_noise'))
+                                 ((ah, ac), (ch, cc)), aux=use_aux, prev_noise=mb.get('prev_noise'),
+                                 slope=use_dpg)
             logp, entropy, q = out[:3]
             logratio = logp - mb['logp']
             ratio = logratio.exp()
@@ -124,6 +138,11 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             if use_aux:
                 aux_loss = masked_mse(out[3], mb['aux'])
                 loss = loss + cfg.aux_coef * aux_loss
+            dpg_loss = torch.zeros(())
+            if use_dpg:
+                mean, slope = out[-2:]
+                dpg_loss = deterministic_pg_loss(mean, slope * mb['masks'] * position)
+                loss = loss + cfg.dpg_coef * dpg_loss
 
             opt_actor.zero_grad(set_to_none=True)
             opt_critic.zero_grad(set_to_none=True)
@@ -140,6 +159,7 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
                 sums['q_loss'] += q_loss.item()
                 sums['entropy'] += entropy.item()
                 sums['aux_loss'] += aux_loss.item()
+                sums['dpg_loss'] += dpg_loss.item()
                 sums['approx_kl'] += ((ratio - 1) - logratio).mean().item()
                 sums['clip_frac'] += ((ratio - 1).abs() > cfg.clip_eps).float().mean().item()
             n_mb += 1

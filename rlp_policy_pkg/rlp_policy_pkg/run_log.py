@@ -7,7 +7,8 @@ COLUMNS = ('iteration', 'frames', 'wall_time', 'fps', 'episodes', 'episode_rewar
            'episode_length', 'remaining', 'remaining_prr', 'remaining_gt', 'tau', 'tau_chosen',
            'episode_tau',
            'policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
-           'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time', 'aux_loss')
+           'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time', 'aux_loss',
+           'dpg_loss')
 
 
 class RunLog:
