@@ -234,6 +234,10 @@ def test_the_slope_term_trains_the_actors_mean_and_no_critic_parameter():
     (g,) = torch.autograd.grad(deterministic_pg_loss(mean, slope), mean)
     cos = torch.nn.functional.cosine_similarity(-g.flatten(), slope.flatten(), dim=0)
     assert cos.item() == pytest.approx(1.0, abs=1e-5)
+    # steps outside PPO's clip range get none of it
+    inside = torch.rand(T, B, generator=torch.Generator().manual_seed(1)) < 0.5
+    (g,) = torch.autograd.grad(deterministic_pg_loss(mean, slope, inside), mean)
+    assert (g[~inside] == 0).all() and (g[inside] != 0).any()
 
 
 @pytest.mark.parametrize('kw', [dict(dpg_coef=-1.0), dict(dpg_coef=0.5, critic='v')])

@@ -58,12 +58,16 @@ def clipped_surrogate(ratio, adv, clip_eps):
     return -torch.min(ratio * adv, torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps) * adv).mean()
 
 
-def deterministic_pg_loss(mean, slope):
+def deterministic_pg_loss(mean, slope, inside=None):
     """A loss whose gradient moves each step's mean action up dQ/da (`slope`, the critic held
     fixed), the deterministic policy gradient (Silver et al. 2014) beside PPO's (ours,
     Config.dpg_coef). The slope is scaled to unit RMS over the minibatch, so the term's weight
-    does not depend on the units of Q."""
+    does not depend on the units of Q. `inside` (bool, the steps' shape) keeps the term to the
+    steps whose ratio is still within PPO's clip range: unclipped, it moved the policy by a KL
+    of 10-25 an update (results/README)."""
     slope = slope / (slope.pow(2).sum(-1).mean().sqrt() + 1e-8)
+    if inside is not None:
+        slope = slope * inside.unsqueeze(-1)
     return -(mean * slope).sum(-1).mean()
 
 
@@ -141,7 +145,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             dpg_loss = torch.zeros(())
             if use_dpg:
                 mean, slope = out[-2:]
-                dpg_loss = deterministic_pg_loss(mean, slope * mb['masks'] * position)
+                inside = (ratio.detach() - 1).abs() <= cfg.clip_eps
+                dpg_loss = deterministic_pg_loss(mean, slope * mb['masks'] * position, inside)
                 loss = loss + cfg.dpg_coef * dpg_loss
 
             opt_actor.zero_grad(set_to_none=True)
