@@ -1,7 +1,7 @@
 """The PPO runs' critic and policy diagnostics per iteration, beside each other (issue 14).
 
     python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
-        --out results/training/figures_ppo/diagnostics.png [--return] [--tau]
+        --out results/training/figures_ppo/diagnostics.png [--return] [--tau] [--max-frames N]
 """
 import argparse
 import csv
@@ -23,13 +23,16 @@ def main():
     p.add_argument('--return', dest='with_return', action='store_true',
                    help="add a panel of the episodes' return (the toy env's measure)")
     p.add_argument('--tau', action='store_true', help="add a panel of the tau SDC's policy chose")
+    p.add_argument('--max-frames', type=int, default=None,
+                   help='plot each run up to this many frames (default: all)')
     args = p.parse_args()
     panels = PANELS + ((('episode_reward', 'episode return'),) if args.with_return else ())
     panels += (('tau_chosen', 'tau chosen (SDC)'),) if args.tau else ()
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.2 * len(panels)), sharex=True)
     for path in args.logs:
         with open(path, newline='') as f:
-            rows = list(csv.DictReader(f))
+            rows = [r for r in csv.DictReader(f)
+                    if args.max_frames is None or int(r['frames']) <= args.max_frames]
         frames = [int(r['frames']) for r in rows]
         label = os.path.basename(os.path.dirname(path))
         for ax, (key, _) in zip(axes, panels):

@@ -8,7 +8,7 @@ from rlp_policy_pkg import ppo
 from rlp_policy_pkg.config import Config, recipe
 from rlp_policy_pkg.curricula import Curriculum
 from rlp_policy_pkg.rollout import RolloutCollector
-from rlp_policy_pkg.networks import Agent
+from rlp_policy_pkg.networks import FEATURES, Agent
 from rlp_policy_pkg.toy_env import ToyVectorEnv
 from rlp_policy_pkg.trainer import Trainer
 
@@ -169,6 +169,29 @@ def test_correlated_noise_is_carried_within_episodes_and_reset_at_their_starts()
         _, mu, _ = agent.actor(buf['obs'], buf['starts'], agent.initial_state(3)[0])
     noise = (buf['actions'] - mu)[:-1][carried][:, :3]
     torch.testing.assert_close(prev[1:][carried][:, :3], noise, rtol=0, atol=1e-5)
+
+
+def test_the_critic_can_see_where_the_laser_and_the_next_pattern_pixel_are():
+    """With critic_next_pixel the privileged state the rollout records (and the critic reads)
+    ends with the aux targets of the same frame, 0 where unknown; the update recomputes Q."""
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    cfg = tiny(envs_per_worker=2, rollout_frames=32, seq_len=8, minibatch_frames=16,
+               critic_next_pixel=True, aux_coef=1.0, curriculum='ere')
+    env = SPRVectorEnv(2, tau=1.0, seed=0, next_pixel=True)
+    try:
+        agent, buf = collect(cfg, env)
+    finally:
+        env.close()
+    assert agent.critic_core.input_layer.in_features == FEATURES + 25 + 4 + 4
+    assert buf['priv'].shape[-1] == 29
+    torch.testing.assert_close(buf['priv'][..., 25:], torch.nan_to_num(buf['aux']))
+    assert (buf['priv'][..., 25:] != 0).any()
+    seqs = ppo.prepare(cfg, buf)
+    with torch.no_grad():
+        _, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
+                                 seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
+                                 prev_noise=seqs['prev_noise'])
+    torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
 
 
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():

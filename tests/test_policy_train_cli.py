@@ -254,13 +254,14 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
                        '--init-log-std', '-1', '--value-norm', '--critic', 'v', '--reward', 'pr',
                        '--baseline', 'taken_action', '--aux-coef', '0.5', '--gae-lambda', '0.5',
                        '--tau-init', '0.1', '--input-norm', '--critic-trains-encoder',
-                       '--encoder-lr', '5e-5', '--noise-correlation', '0.9']) == 0
+                       '--encoder-lr', '5e-5', '--noise-correlation', '0.9', '--critic-next-pixel']) == 0
     ckpt = checkpoint.load(out / 'checkpoint.pt', kind='train')
     cfg = ckpt['config']
     assert (cfg.c2, cfg.actor_lr, cfg.init_log_std, cfg.value_norm, cfg.critic) == (0.0, 3e-4, -1.0, True, 'v')
     assert (cfg.reward, cfg.baseline, cfg.aux_coef, cfg.gae_lambda) == ('pr', 'taken_action', 0.5, 0.5)
     assert cfg.tau_init == 0.1 and cfg.input_norm and cfg.critic_trains_encoder
-    assert cfg.encoder_lr == 5e-5 and cfg.noise_correlation == 0.9
+    assert cfg.encoder_lr == 5e-5 and cfg.noise_correlation == 0.9 and cfg.critic_next_pixel
+    assert ckpt['model']['state_norm.mean'].shape == (25 + 4,)
     assert [g['lr'] for g in ckpt['optim_actor']['param_groups']] == [5e-5, 3e-4]
     assert int(ckpt['model']['feature_norm.count']) >= 1 and int(ckpt['model']['state_norm.count']) >= 1
     checkpoint.load_actor(out / 'policy.pt')              # the aux head is not part of the actor

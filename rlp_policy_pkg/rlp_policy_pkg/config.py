@@ -75,6 +75,9 @@ class Config:
     aux_coef: float = 0.0          # ours, optional: weight of an auxiliary loss on the encoder's
                                    # features predicting PRR's laser centroid and the remaining
                                    # pattern pixel nearest it (networks.Agent.aux_head); 0 = paper
+    critic_next_pixel: bool = False  # ours, optional: the critic's privileged state also holds PRR's
+                                   # laser centroid and the remaining pattern pixel nearest it
+                                   # (rollout.aux_targets; the actor never sees them)
     dpg_coef: float = 0.0          # ours, optional: weight of a deterministic policy gradient beside
                                    # PPO's: the mean position action moves up the Q critic's dQ/da
                                    # (ppo.deterministic_pg_loss); 0 = paper
@@ -169,7 +172,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
           'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0,
-          'dpg_coef': 0.0}
+          'dpg_coef': 0.0, 'critic_next_pixel': False}
 
 
 RECIPES = {

@@ -37,6 +37,7 @@ from .config import ENCODERS, Config
 OBS_SHAPE = (3, 96, 96)
 FEATURES = 32 * 12 * 12          # the paper's encoder
 ACTION_DIM = 4
+NEXT_PIXEL_DIM = 4              # laser and next pattern pixel, (x, y) each (rollout.aux_targets)
 # Which action components a step's log-probability uses: positions (dx, dy, dz) on ordinary
 # frames, tau alone on the SDC tau step (docs/design.md section 6).
 POSITION_MASK = (1.0, 1.0, 1.0, 0.0)
@@ -317,12 +318,15 @@ class Agent(nn.Module):
         self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
         self.feature_norm = FeatureNorm(self.features) if cfg.input_norm else None
-        self.state_norm = FeatureNorm(STATE_DIM) if cfg.input_norm else None
+        # the critic's privileged state: the sim's 25 numbers, and optionally where the laser
+        # and the nearest remaining pattern pixel are (Config.critic_next_pixel)
+        self.state_dim = STATE_DIM + (NEXT_PIXEL_DIM if cfg.critic_next_pixel else 0)
+        self.state_norm = FeatureNorm(self.state_dim) if cfg.input_norm else None
         self.mu_head = layer_init(nn.Linear(cfg.hidden, ACTION_DIM), 0.01)
         with torch.no_grad():     # SDC's first episodes are drawn near tau_init (Config)
             self.mu_head.bias[3] = math.log(cfg.tau_init / (1.0 - cfg.tau_init))
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), float(cfg.init_log_std)))
-        critic_in = self.features + STATE_DIM + (ACTION_DIM if cfg.critic == 'q' else 0)
+        critic_in = self.features + self.state_dim + (ACTION_DIM if cfg.critic == 'q' else 0)
         self.critic_core = make_core(cfg.network, critic_in, cfg.hidden)
         self.q_head = layer_init(nn.Linear(cfg.hidden, 1), 1.0)
         if cfg.input_norm:

@@ -20,7 +20,7 @@ import torch
 
 from rlp_description.image_msgs import IMAGE_SIZE
 
-from .networks import POSITION_MASK, TAU_MASK
+from .networks import NEXT_PIXEL_DIM, POSITION_MASK, TAU_MASK
 
 
 def _per_env_final(info, key, n):
@@ -67,12 +67,26 @@ class RolloutCollector:
     def _set_current(self, obs, info):
         self.obs = torch.as_tensor(np.asarray(obs), device=self.device)
         self.info = info
-        self.priv = torch.as_tensor(np.asarray(info['state'], np.float32), device=self.device)
+        self.priv = self._privileged(info['state'], info)
         tau_step = torch.as_tensor(np.asarray(info.get('tau_step', np.zeros(self.n, bool))),
                                    device=self.device)
         self.mask = torch.where(tau_step[:, None], self.tau_mask, self.position_mask)
         if self.cfg.aux_coef > 0:
             self.aux = torch.as_tensor(aux_targets(info, self.n), device=self.device)
+
+    def _privileged(self, state, info=None):
+        """The critic's privileged state (n, D): the env's, and with cfg.critic_next_pixel the
+        laser and next pattern pixel (0 where unknown, and for a finished episode's last frame,
+        whose pixels the env does not report)."""
+        priv = torch.as_tensor(np.asarray(state, np.float32), device=self.device)
+        if not self.cfg.critic_next_pixel:
+            return priv
+        n = priv.shape[0]
+        if info is None:
+            pixels = np.zeros((n, NEXT_PIXEL_DIM), np.float32)
+        else:
+            pixels = np.nan_to_num(aux_targets(info, n))
+        return torch.cat([priv, torch.as_tensor(pixels, device=self.device)], 1)
 
     def collect(self, steps, should_stop=None, check_every=16):
         """`steps` env steps -> (rollout dict, episode stats dict), or None if `should_stop()`."""
@@ -165,8 +179,7 @@ class RolloutCollector:
         if not ok:
             return out_q, out_v
         obs = torch.as_tensor(np.stack([obs_list[i] for i in ok]), device=self.device)
-        priv = torch.as_tensor(np.stack([state_list[i] for i in ok]).astype(np.float32),
-                               device=self.device)
+        priv = self._privileged(np.stack([state_list[i] for i in ok]))
         sel = torch.as_tensor(ok, device=self.device)
         (ah, ac), (ch, cc) = self.rstate
         state = ((ah[:, sel], ac[:, sel]), (ch[:, sel], cc[:, sel]))

@@ -45,7 +45,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
              'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
              'encoder_lr': 'encoder_lr', 'noise_correlation': 'noise_correlation',
-             'dpg_coef': 'dpg_coef'}
+             'dpg_coef': 'dpg_coef', 'critic_next_pixel': 'critic_next_pixel'}
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates
 # and c2 anneal a run: its critic and Adam's moments carry on, only the step sizes change.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
@@ -85,6 +85,9 @@ def build_parser():
     p.add_argument('--dpg-coef', type=float,
                    help="weight of a deterministic policy gradient beside PPO's: the mean action "
                         "moves up the Q critic's dQ/da (ours; default 0)")
+    p.add_argument('--critic-next-pixel', action=argparse.BooleanOptionalAction,
+                   help="the critic's privileged state also holds where the laser and the nearest "
+                        "remaining pattern pixel are (ours; default off)")
     p.add_argument('--critic', choices=('q', 'v'), help="q: Q(o, s, a) as in the paper (default); v: V(o, s)")
     p.add_argument('--baseline', choices=('mean_action', 'taken_action'),
                    help="the advantage's baseline: Q at the mean action (default) or Q of the taken one")

@@ -42,7 +42,7 @@ def make_env(kind, cfg, num_envs, curriculum, patterns=None):
         return ToyVectorEnv(num_envs, **kwargs)
     from .vector_env import SPRVectorEnv
     return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward,
-                        next_pixel=cfg.aux_coef > 0, **kwargs)
+                        next_pixel=cfg.aux_coef > 0 or cfg.critic_next_pixel, **kwargs)
 
 
 def _mean(values):
