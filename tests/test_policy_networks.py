@@ -410,3 +410,96 @@ def test_input_norm_feeds_standardized_features_and_exports_with_the_actor(tmp_p
                            'config': cfg.to_dict(), 'model': agent.state_dict(), 'counters': {}})
     policy = checkpoint.load_actor(path)
     torch.testing.assert_close(policy.agent.feature_norm.mean, agent.feature_norm.mean)
+
+
+def board_with_dot(dot=(30, 40), board=(20, 20, 70, 70)):
+    """A white board on a dark background with a 3 x 3 pure red dot centred at `dot` (x, y)."""
+    img = torch.full((3, 96, 96), 60, dtype=torch.uint8)
+    x0, y0, x1, y1 = board
+    img[:, y0:y1, x0:x1] = 255
+    x, y = dot
+    img[:, y - 1:y + 2, x - 1:x + 2] = torch.tensor([255, 0, 0], dtype=torch.uint8).view(3, 1, 1)
+    return img
+
+
+def test_the_laser_is_found_on_the_board_and_red_background_is_not_the_laser():
+    from rlp_policy_pkg.networks import locate_laser
+    on_board = board_with_dot((30, 40))
+    red_background = on_board.clone()
+    red_background[:, 80:90, 5:15] = torch.tensor([250, 10, 10], dtype=torch.uint8).view(3, 1, 1)
+    dark_red_on_board = board_with_dot((50, 50))
+    dark_red_on_board[:, 49:52, 49:52] = torch.tensor([150, 0, 0], dtype=torch.uint8).view(3, 1, 1)
+    no_dot = board_with_dot((30, 40))
+    no_dot[:, 39:42, 29:32] = 255
+    centre, seen = locate_laser(torch.stack([on_board, red_background, dark_red_on_board, no_dot]))
+    assert seen.tolist() == [True, True, False, False]
+    torch.testing.assert_close(centre[:2], torch.tensor([[30.0, 40.0], [30.0, 40.0]]))
+    torch.testing.assert_close(centre[2:], torch.full((2, 2), 47.5))     # unseen: the image centre
+
+
+def test_the_laser_is_where_prr_sees_it_on_simulated_frames():
+    """On the SPR env's observations (random actions, full randomization) the dot found in
+    I_reduce is PRR's laser centroid (info['laser_pixel']) to a fraction of a pixel."""
+    import numpy as np
+    from rlp_policy_pkg.networks import locate_laser
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    env = SPRVectorEnv(8, tau=1.0, seed=5)
+    rng = np.random.default_rng(5)
+    try:
+        env.reset()
+        found = 0
+        for _ in range(25):
+            obs, _, _, _, info = env.step(rng.normal(0, 1.5, (8, 4)).astype(np.float32))
+            centre, seen = locate_laser(torch.as_tensor(obs))
+            prr = info['laser_pixel']
+            assert seen.numpy().tolist() == np.isfinite(prr).all(1).tolist()
+            ok = seen.numpy()
+            assert np.abs(centre.numpy()[ok] - prr[ok]).max(initial=0) <= 0.25
+            found += ok.sum()
+    finally:
+        env.close()
+    assert found >= 150
+
+
+def test_the_crop_is_centred_on_the_nearest_pixel_and_filled_outside_the_image():
+    from rlp_policy_pkg.networks import crop_at
+    img = torch.arange(96 * 96, dtype=torch.int64).view(1, 1, 96, 96)
+    crop = crop_at(img.expand(2, 1, 96, 96), torch.tensor([[30.4, 40.6], [1.0, 94.0]]), 8, fill=-1)
+    assert crop.shape == (2, 1, 8, 8)
+    assert int(crop[0, 0, 4, 4]) == 41 * 96 + 30             # the window's pixel (4, 4) is the dot's
+    assert int(crop[0, 0, 0, 0]) == 37 * 96 + 26
+    assert int(crop[1, 0, 4, 4]) == 94 * 96 + 1
+    # columns -3..4 and rows 90..97 of the image: three columns and two rows lie off it
+    assert (crop[1, 0, :, :3] == -1).all() and (crop[1, 0, 6:] == -1).all()
+    assert (crop[1, 0, :6, 3:] >= 0).all()
+
+
+def test_the_laser_crop_encoder_sees_the_window_around_the_dot():
+    """laser_crop: the features grow by the crop CNN's and the dot's position; they change
+    when the stroke next to the dot changes and not when something far from the dot does."""
+    torch.manual_seed(0)
+    agent = Agent(Config(encoder='keypoints', keypoints=8, hidden=16, laser_crop=16))
+    assert agent.features == 24 + 32 * 4 * 4 + 3
+    assert agent.critic_core.ih[0].in_features == agent.features + 4 + 25
+    img = board_with_dot((40, 40))
+    near, far = img.clone(), img.clone()
+    near[:, 43:45, 36:44] = 0                    # a stroke just below the dot
+    far[:, 64:66, 60:68] = 0                     # the same stroke 24 px away
+    with torch.no_grad():
+        base, f_near, f_far = agent.cnn.base(torch.stack([img, near, far]))[0], *agent.cnn(torch.stack([near, far]))
+        plain = agent.cnn(img[None])[0]
+    local = slice(24, 24 + 512)
+    assert not torch.equal(f_near[local], plain[local])
+    torch.testing.assert_close(f_far[local], plain[local])
+    torch.testing.assert_close(plain[:24], base)
+    torch.testing.assert_close(plain[-3:], torch.tensor([(40 - 47.5) / 8, (40 - 47.5) / 8, 1.0]))
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    a, lp, q, _, _, _ = agent.step(obs[0], priv[0], starts[0], agent.initial_state(B), torch.ones(B, 4))
+    assert a.shape == (B, 4) and torch.isfinite(lp).all() and torch.isfinite(q).all()
+
+
+@pytest.mark.parametrize('size', [10, 100, -4])
+def test_a_bad_laser_crop_is_refused(size):
+    with pytest.raises(ValueError, match='laser_crop'):
+        Agent(Config(laser_crop=size))

@@ -194,6 +194,35 @@ def test_the_critic_can_see_where_the_laser_and_the_next_pattern_pixel_are():
     torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
 
 
+def test_the_update_recomputes_the_rollouts_numbers_with_the_laser_crop():
+    """laser_crop on the real SPR env, in bf16 as training runs: the window around the dot is
+    found from each frame alone, so the training sequences reproduce the rollout's
+    log-probabilities and Q, and one update step changes the crop CNN."""
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    cfg = tiny(envs_per_worker=2, rollout_frames=32, seq_len=8, minibatch_frames=16,
+               encoder='keypoints', laser_crop=16, curriculum='ere')
+    env = SPRVectorEnv(2, tau=1.0, seed=0)
+    torch.manual_seed(0)
+    agent = Agent(cfg).set_precision('bf16')
+    try:
+        collector = RolloutCollector(env, agent, cfg)
+        collector.restart(0)
+        buf, _ = collector.collect(cfg.rollout_frames // cfg.envs_per_worker)
+    finally:
+        env.close()
+    seqs = ppo.prepare(cfg, buf)
+    with torch.no_grad():
+        logp, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
+                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
+                                    prev_noise=seqs['prev_noise'])
+    torch.testing.assert_close(logp, seqs['logp'], rtol=0, atol=1e-5)
+    torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
+    before = agent.cnn.conv1.weight.detach().clone()
+    opt_a, opt_c = ppo.make_optimizers(agent, cfg)
+    ppo.update(agent, opt_a, opt_c, seqs, cfg)
+    assert not torch.equal(agent.cnn.conv1.weight, before)
+
+
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():
     cfg = tiny(rollout_frames=192)
     env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=1)

@@ -310,3 +310,13 @@ def test_keep_every_keeps_one_actor_per_frame_bucket(tmp_path):
         assert policy['counters']['frames'] == int(name[len('policy_'):-3])
     assert main(TOY + ['--out', str(tmp_path / 'bad'), '--frames', '96', '--keep-every', '-1']) == 2
     assert not (tmp_path / 'bad').exists()
+
+
+def test_the_laser_crop_reaches_the_config_and_the_exported_actor(tmp_path):
+    out = tmp_path / 'run'
+    assert main(TOY + ['--out', str(out), '--frames', '96', '--encoder', 'keypoints',
+                       '--laser-crop', '16']) == 0
+    assert checkpoint.load(out / 'checkpoint.pt', kind='train')['config'].laser_crop == 16
+    policy = checkpoint.load_actor(out / 'policy.pt')
+    assert policy.agent.features == 3 * 32 + 32 * 4 * 4 + 3
+    assert main(TOY + ['--out', str(tmp_path / 'bad'), '--frames', '96', '--laser-crop', '10']) == 2

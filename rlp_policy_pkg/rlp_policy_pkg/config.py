@@ -23,6 +23,9 @@ class Config:
     encoder: str = 'conv'          # 'conv': the paper's Actor-CNN (4608 features); 'keypoints'
                                    # (ours): spatial-softmax keypoints, networks.KeypointCNN
     keypoints: int = 32            # ours: K of the 'keypoints' encoder
+    laser_crop: int = 0            # ours, optional: side (px) of a window of I_reduce centred on
+                                   # the laser dot, read by a small CNN beside the encoder
+                                   # (networks.LaserCrop); 0 = off (paper)
     hidden: int = 64               # ours: LSTM / FC width of actor and critic (paper silent);
                                    # 128 costs 1.4x the update time on CPU (bench/train_throughput.py)
     init_log_std: float = 0.0      # ours: learned state-independent log sigma, sigma = 1 at start
@@ -111,6 +114,8 @@ class Config:
             raise ValueError(f'encoder must be one of {ENCODERS}, got {self.encoder!r}')
         if self.keypoints < 1:
             raise ValueError(f'keypoints must be >= 1, got {self.keypoints}')
+        if self.laser_crop and self.laser_crop % 4:
+            raise ValueError(f'laser_crop must be 0 (off) or a multiple of 4, got {self.laser_crop}')
         if self.curriculum not in CURRICULA:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if not self.aux_coef >= 0:
@@ -163,7 +168,7 @@ class Config:
         return cls(**{**LEGACY, **d})
 
 
-SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
+SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'laser_crop': (0, 96), 'seq_len': (1, 4096),
                'rollout_frames': (1, 1 << 22), 'minibatch_frames': (1, 1 << 20),
                'epochs': (1, 1000), 'envs_per_worker': (1, 1024), 'max_steps': (1, 1 << 20),
                'ckpt_every': (1, 1 << 20)}
@@ -172,7 +177,7 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'seq_len': (1, 4096),
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
           'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0,
-          'dpg_coef': 0.0, 'critic_next_pixel': False}
+          'dpg_coef': 0.0, 'critic_next_pixel': False, 'laser_crop': 0}
 
 
 RECIPES = {

@@ -3,6 +3,8 @@
     Actor-CNN    I_reduce uint8 (3, 96, 96) -> 32 x 12 x 12 = 4608 features (encoder 'conv', the
                  paper's), or K keypoints (x, y, mean activation) = 3K features (encoder
                  'keypoints', ours: see KeypointCNN)
+                 Optionally (ours, Config.laser_crop) a window centred on the laser dot
+                 beside it (see LaserCrop)
     Actor core   features -> LSTM (or FC / stacked LSTM, the Fig. 15 ablation) -> mean mu (4,)
     policy       N(mu, diag(sigma^2)) over a = (dx, dy, dz, tau); log sigma is a learned,
                  state-independent parameter; at test time a = mu
@@ -146,14 +148,116 @@ class KeypointCNN(nn.Module):
         return torch.cat([x_mean, y_mean, m.mean((2, 3))], -1)
 
 
-def make_encoder(encoder, keypoints):
+def make_encoder(encoder, keypoints, laser_crop=0):
     """-> (module, its feature count)."""
     if encoder == 'conv':
-        return ActorCNN(), FEATURES
-    if encoder == 'keypoints':
+        cnn, features = ActorCNN(), FEATURES
+    elif encoder == 'keypoints':
         cnn = KeypointCNN(keypoints)
-        return cnn, cnn.features
-    raise ValueError(f'encoder must be one of {ENCODERS}, got {encoder!r}')
+        features = cnn.features
+    else:
+        raise ValueError(f'encoder must be one of {ENCODERS}, got {encoder!r}')
+    if laser_crop:
+        if laser_crop % 4 or not 0 < laser_crop <= 96:
+            raise ValueError(f'laser_crop must be 0 (off) or a multiple of 4 up to 96, got {laser_crop!r}')
+        cnn = LaserCrop(cnn, features, laser_crop)
+        features = cnn.features
+    return cnn, features
+
+
+LASER_VALUE_MIN = 200     # the dot is brighter red than any background the simulator draws
+BOARD_REACH = 2           # px: how far from a board pixel a dot pixel may be
+
+
+def _red(px):
+    """PRR's laser colour rule (prr.laser_mask: |hue - red| <= 12 OpenCV units, saturation >=
+    80) on (..., 3) int32 RGB, for bright pixels (max channel >= LASER_VALUE_MIN)."""
+    r, g, b = px.unbind(-1)
+    hi, lo = px.amax(-1), px.amin(-1)
+    return ((r >= hi) & ((g - b).abs() * 5 <= 2 * (hi - lo)) & ((hi - lo) * 255 >= 80 * hi)
+            & (hi >= LASER_VALUE_MIN))
+
+
+def _board(px):
+    """PRR's plane threshold (gray >= 180, saturation <= 60) on (..., 3) int32 RGB."""
+    r, g, b = px.unbind(-1)
+    hi, lo = px.amax(-1), px.amin(-1)
+    return (299 * r + 587 * g + 114 * b >= 180_000) & ((hi - lo) * 255 <= 60 * hi)
+
+
+def locate_laser(obs):
+    """(B, 3, H, W) uint8 I_reduce -> centroid (B, 2) float (x, y) in pixels, seen (B,) bool.
+
+    The dot's pixels: PRR's laser colour rule, bright (max channel >= LASER_VALUE_MIN) and
+    within BOARD_REACH px of a board pixel, which stands in for PRR's plane mask (red
+    background pixels are neither). Where none is found the centroid is the image centre.
+    Fixed image processing without parameters: the same numbers in rollouts, updates and
+    policy_node. It looks only at the few pixels that can pass (red >= 200 and the smaller of
+    green and blue <= 175, which saturation >= 80 implies), so it costs a compare a pixel.
+    """
+    count, height, width = obs.shape[0], obs.shape[2], obs.shape[3]
+    candidate = (obs[:, 0] >= LASER_VALUE_MIN) & (torch.minimum(obs[:, 1], obs[:, 2]) <= 175)
+    n, y, x = candidate.nonzero(as_tuple=True)
+    keep = _red(obs[n, :, y, x].to(torch.int32))
+    n, y, x = n[keep], y[keep], x[keep]
+    reach = BOARD_REACH
+    padded = nn.functional.pad(obs, (reach, reach, reach, reach))        # black: not board
+    offsets = torch.arange(2 * reach + 1, device=obs.device)
+    rows = (y.unsqueeze(-1) + offsets).repeat_interleave(2 * reach + 1, -1)     # (K, 25)
+    cols = (x.unsqueeze(-1) + offsets).repeat(1, 2 * reach + 1)
+    near = _board(padded[n.unsqueeze(-1), :, rows, cols].to(torch.int32)).any(-1)
+    n, y, x = n[near], y[near], x[near]
+    zeros = torch.zeros(count, device=obs.device)
+    pixels = zeros.index_add(0, n, torch.ones_like(x, dtype=torch.float32))
+    sums = torch.stack([zeros.index_add(0, n, x.float()), zeros.index_add(0, n, y.float())], -1)
+    seen = pixels > 0
+    centre = torch.tensor([(width - 1) / 2, (height - 1) / 2], device=obs.device)
+    return torch.where(seen.unsqueeze(-1), sums / pixels.clamp(min=1).unsqueeze(-1), centre), seen
+
+
+def crop_at(obs, centre, size, fill=127):
+    """(B, C, H, W) -> (B, C, size, size): the windows whose centres are the pixels nearest
+    `centre` (B, 2) (x, y); outside the image is `fill`."""
+    half = size // 2
+    padded = nn.functional.pad(obs, (half, half, half, half), value=fill)
+    corner = centre.round().long()                       # the window's corner in `padded`
+    span = torch.arange(size, device=obs.device)
+    rows = (corner[:, 1:2] + span).unsqueeze(-1)         # (B, size, 1)
+    cols = (corner[:, 0:1] + span).unsqueeze(1)          # (B, 1, size)
+    batch = torch.arange(obs.shape[0], device=obs.device).view(-1, 1, 1)
+    return padded[batch, :, rows, cols].permute(0, 3, 1, 2)
+
+
+class LaserCrop(nn.Module):
+    """An encoder plus a view centred on the laser dot (ours, Config.laser_crop).
+
+    The global encoder places the dot and the stroke on the image, about to 7 px (the
+    auxiliary loss's fit, results/README), but a policy that covers new stroke each frame
+    must know the stroke's direction from the dot to a pixel. In a window centred on the
+    dot that is the same question wherever the dot is. Features: the encoder's, the crop
+    CNN's (3x3 convolutions, 32 x size/4 x size/4), and the dot's position (x, y in the
+    keypoints' units of 8 px from the centre) with a seen flag.
+    """
+
+    def __init__(self, base, base_features, size):
+        super().__init__()
+        self.base, self.size = base, size
+        self.conv1 = layer_init(nn.Conv2d(3, 16, 3, padding=1))
+        self.conv = nn.Sequential(
+            nn.ReLU(), layer_init(nn.Conv2d(16, 32, 3, stride=2, padding=1)),
+            nn.ReLU(), layer_init(nn.Conv2d(32, 32, 3, stride=2, padding=1)),
+            nn.ReLU(), nn.Flatten())
+        self.features = base_features + 32 * (size // 4) ** 2 + 3
+
+    def forward(self, obs):
+        centre, seen = locate_laser(obs)
+        crop = crop_at(obs, centre, self.size)
+        x = nn.functional.conv2d(_pixels(crop), self.conv1.weight * (1.0 / 255.0), self.conv1.bias,
+                                 padding=1)
+        local = self.conv(x)
+        where = torch.cat([(centre - 47.5) / 8.0, seen.unsqueeze(-1).float()], -1)
+        base = self.base(obs)
+        return torch.cat([base, local.to(base.dtype), where.to(base.dtype)], -1)
 
 
 class FeatureNorm(nn.Module):
@@ -315,7 +419,7 @@ class Agent(nn.Module):
         self.network, self.critic_kind = cfg.network, cfg.critic
         self.noise_correlation = cfg.noise_correlation
         self.critic_trains_encoder = cfg.critic_trains_encoder
-        self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints)
+        self.cnn, self.features = make_encoder(cfg.encoder, cfg.keypoints, cfg.laser_crop)
         self.actor_core = make_core(cfg.network, self.features, cfg.hidden)
         self.feature_norm = FeatureNorm(self.features) if cfg.input_norm else None
         # the critic's privileged state: the sim's 25 numbers, and optionally where the laser

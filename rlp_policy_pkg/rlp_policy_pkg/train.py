@@ -45,13 +45,14 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
              'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
              'encoder_lr': 'encoder_lr', 'noise_correlation': 'noise_correlation',
-             'dpg_coef': 'dpg_coef', 'critic_next_pixel': 'critic_next_pixel'}
+             'dpg_coef': 'dpg_coef', 'critic_next_pixel': 'critic_next_pixel',
+             'laser_crop': 'laser_crop'}
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates
 # and c2 anneal a run: its critic and Adam's moments carry on, only the step sizes change.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
                      'encoder_lr', 'c2')
 # What shapes the actor: --init takes these from its checkpoint.
-ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden')
+ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden', 'laser_crop')
 
 
 def build_parser():
@@ -101,6 +102,9 @@ def build_parser():
     p.add_argument('--critic-trains-encoder', action=argparse.BooleanOptionalAction,
                    help="the critic's loss also trains the encoder, at the actor's rate "
                         "(ours; default off: the critic reads detached features)")
+    p.add_argument('--laser-crop', type=int, metavar='PX',
+                   help='a PX x PX window of I_reduce centred on the laser dot, read by a small CNN '
+                        'beside the encoder (ours; default 0: off, as the paper)')
     p.add_argument('--tau-init', type=float,
                    help='SDC: the randomization level the tau head starts at (default 0.5, ours)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
