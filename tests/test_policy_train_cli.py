@@ -319,4 +319,9 @@ def test_the_laser_crop_reaches_the_config_and_the_exported_actor(tmp_path):
     assert checkpoint.load(out / 'checkpoint.pt', kind='train')['config'].laser_crop == 16
     policy = checkpoint.load_actor(out / 'policy.pt')
     assert policy.agent.features == 3 * 32 + 32 * 4 * 4 + 3
+    obs = np.full((2, 3, 96, 96), 255, np.uint8)          # a board, the dot at two places
+    obs[0, :, 30:33, 30:33] = obs[1, :, 60:63, 50:53] = np.array([255, 0, 0], np.uint8)[:, None, None]
+    policy.reset(2)
+    actions = policy.act(obs)
+    assert actions.shape == (2, 4) and np.isfinite(actions).all()
     assert main(TOY + ['--out', str(tmp_path / 'bad'), '--frames', '96', '--laser-crop', '10']) == 2
