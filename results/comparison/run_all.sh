@@ -13,7 +13,10 @@ cd "$(dirname "$0")/../.."
 source .venv/bin/activate
 source ros2_ws/install/setup.bash
 FRAMES=${FRAMES:-1500000}
-RECIPE=${RECIPE:---recipe paper --value-norm --actor-lr 3e-4}
+# The from-scratch recipe that learns past the 0.9 plateau (results/README.md, "A view centred
+# on the dot"): the paper's PPO with our keypoint encoder, the window on the dot, input and
+# value normalization, a critic that trains the encoder and no entropy bonus.
+RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0}
 OUT=${OUT:-runs}
 
 run() {  # name, then the run's own flags
