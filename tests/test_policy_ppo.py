@@ -110,9 +110,9 @@ def test_lic_sets_the_env_level_and_tau_is_logged_every_iteration():
     assert 0.0 < m['tau'] < 1.0                        # the policy's own choice, sigmoid(a[3])
 
 
-def collect(cfg, env, seed=0):
+def collect(cfg, env, seed=0, precision='fp32'):
     torch.manual_seed(seed)
-    agent = Agent(cfg)
+    agent = Agent(cfg).set_precision(precision)
     collector = RolloutCollector(env, agent, cfg)
     collector.restart(seed)
     buf, stats = collector.collect(cfg.rollout_frames // cfg.envs_per_worker)
@@ -171,6 +171,15 @@ def test_correlated_noise_is_carried_within_episodes_and_reset_at_their_starts()
     torch.testing.assert_close(prev[1:][carried][:, :3], noise, rtol=0, atol=1e-5)
 
 
+def recompute(agent, seqs):
+    """The update's log-probabilities and Q of the whole rollout, from its recorded states."""
+    with torch.no_grad():
+        logp, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
+                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
+                                    prev_noise=seqs['prev_noise'])
+    return logp, q
+
+
 def test_the_critic_can_see_where_the_laser_and_the_next_pattern_pixel_are():
     """With critic_next_pixel the privileged state the rollout records (and the critic reads)
     ends with the aux targets of the same frame, 0 where unknown; the update recomputes Q."""
@@ -187,10 +196,7 @@ def test_the_critic_can_see_where_the_laser_and_the_next_pattern_pixel_are():
     torch.testing.assert_close(buf['priv'][..., 25:], torch.nan_to_num(buf['aux']))
     assert (buf['priv'][..., 25:] != 0).any()
     seqs = ppo.prepare(cfg, buf)
-    with torch.no_grad():
-        _, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
-                                 seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
-                                 prev_noise=seqs['prev_noise'])
+    _, q = recompute(agent, seqs)
     torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
 
 
@@ -202,19 +208,12 @@ def test_the_update_recomputes_the_rollouts_numbers_with_the_laser_crop():
     cfg = tiny(envs_per_worker=2, rollout_frames=32, seq_len=8, minibatch_frames=16,
                encoder='keypoints', laser_crop=16, curriculum='ere')
     env = SPRVectorEnv(2, tau=1.0, seed=0)
-    torch.manual_seed(0)
-    agent = Agent(cfg).set_precision('bf16')
     try:
-        collector = RolloutCollector(env, agent, cfg)
-        collector.restart(0)
-        buf, _ = collector.collect(cfg.rollout_frames // cfg.envs_per_worker)
+        agent, buf = collect(cfg, env, precision='bf16')
     finally:
         env.close()
     seqs = ppo.prepare(cfg, buf)
-    with torch.no_grad():
-        logp, _, q = agent.evaluate(seqs['obs'], seqs['priv'], seqs['actions'], seqs['starts'],
-                                    seqs['masks'], tuple(zip(seqs['state0'][::2], seqs['state0'][1::2])),
-                                    prev_noise=seqs['prev_noise'])
+    logp, q = recompute(agent, seqs)
     torch.testing.assert_close(logp, seqs['logp'], rtol=0, atol=1e-5)
     torch.testing.assert_close(q, seqs['q'], rtol=0, atol=1e-5)
     before = agent.cnn.conv1.weight.detach().clone()
