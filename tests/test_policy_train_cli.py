@@ -47,6 +47,7 @@ def test_ros2_run_train_writes_csv_tensorboard_and_checkpoints(tmp_path):
     table = rows(out)
     assert [int(r['iteration']) for r in table] == [1, 2, 3, 4]
     assert [int(r['frames']) for r in table] == [96, 192, 288, 384]
+    assert [int(r['restarted']) for r in table] == [1, 0, 1, 0]     # episodes restart at checkpoints
     assert set(COLUMNS) <= set(table[0])
     assert {'frames', 'episode_reward', 'remaining', 'tau'} <= set(table[0])
     assert all(0.0 <= float(r['tau']) <= 1.0 for r in table)

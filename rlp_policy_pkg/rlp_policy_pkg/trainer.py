@@ -87,7 +87,8 @@ class Trainer:
         cfg, comm = self.cfg, self.comm
         t_start = time.perf_counter()
         self._start_rng = ckpt_io.rng_state()
-        if self.restart_pending or self.iteration % cfg.ckpt_every == 0:
+        restarted = self.restart_pending or self.iteration % cfg.ckpt_every == 0
+        if restarted:
             seed = np.random.SeedSequence([cfg.seed, comm.rank, self.iteration]).generate_state(1)[0]
             self.collector.restart(seed)
             self.restart_pending = False
@@ -137,7 +138,10 @@ class Trainer:
             action_std=float(self.agent.log_std.detach()[:3].exp().mean()),
             env_time=self.collector.env_time, inference_time=self.collector.infer_time,
             update_time=t_updated - t_update,
-            comm_time=(t_update - t_rollout) + (t_end - t_updated))
+            comm_time=(t_update - t_rollout) + (t_end - t_updated),
+            # the episodes of an iteration that began with a restart are only those shorter
+            # than its frames per env: its remaining ratio is biased toward early failures
+            restarted=int(restarted))
         return metrics
 
     @contextlib.contextmanager
