@@ -486,8 +486,8 @@ def test_the_laser_crop_encoder_sees_the_window_around_the_dot():
     near[:, 43:45, 36:44] = 0                    # a stroke just below the dot
     far[:, 64:66, 60:68] = 0                     # the same stroke 24 px away
     with torch.no_grad():
-        base, f_near, f_far = agent.cnn.base(torch.stack([img, near, far]))[0], *agent.cnn(torch.stack([near, far]))
-        plain = agent.cnn(img[None])[0]
+        plain, f_near, f_far = agent.cnn(torch.stack([img, near, far]))
+        base = agent.cnn.base(img[None])[0]
     local = slice(24, 24 + 512)
     assert not torch.equal(f_near[local], plain[local])
     torch.testing.assert_close(f_far[local], plain[local])

@@ -32,6 +32,7 @@ import math
 import torch
 from torch import nn
 
+from rlp_perception_pkg.prr import PRRParams
 from rlp_sim_pkg.state import STATE_DIM
 
 from .config import ENCODERS, Config
@@ -167,22 +168,27 @@ def make_encoder(encoder, keypoints, laser_crop=0):
 
 LASER_VALUE_MIN = 200     # the dot is brighter red than any background the simulator draws
 BOARD_REACH = 2           # px: how far from a board pixel a dot pixel may be
+PRR = PRRParams()         # PRR's thresholds, which the dot's pixels must pass as well
 
 
 def _red(px):
-    """PRR's laser colour rule (prr.laser_mask: |hue - red| <= 12 OpenCV units, saturation >=
-    80) on (..., 3) int32 RGB, for bright pixels (max channel >= LASER_VALUE_MIN)."""
+    """PRR's laser colour rule (prr.laser_mask: |hue - red| <= laser_hue_halfwidth OpenCV
+    units, saturation >= laser_sat_min) on (..., 3) int32 RGB, for bright pixels (max channel
+    >= LASER_VALUE_MIN). With red the largest channel, hue = 60 (g - b) / (hi - lo) degrees,
+    and an OpenCV unit is 2 degrees."""
     r, g, b = px.unbind(-1)
     hi, lo = px.amax(-1), px.amin(-1)
-    return ((r >= hi) & ((g - b).abs() * 5 <= 2 * (hi - lo)) & ((hi - lo) * 255 >= 80 * hi)
-            & (hi >= LASER_VALUE_MIN))
+    return ((r >= hi) & ((g - b).abs() * 30 <= PRR.laser_hue_halfwidth * (hi - lo))
+            & ((hi - lo) * 255 >= PRR.laser_sat_min * hi) & (hi >= LASER_VALUE_MIN))
 
 
 def _board(px):
-    """PRR's plane threshold (gray >= 180, saturation <= 60) on (..., 3) int32 RGB."""
+    """PRR's plane threshold (gray >= plane_gray_min, saturation <= plane_sat_max) on (..., 3)
+    int32 RGB."""
     r, g, b = px.unbind(-1)
     hi, lo = px.amax(-1), px.amin(-1)
-    return (299 * r + 587 * g + 114 * b >= 180_000) & ((hi - lo) * 255 <= 60 * hi)
+    return ((299 * r + 587 * g + 114 * b >= 1000 * PRR.plane_gray_min)
+            & ((hi - lo) * 255 <= PRR.plane_sat_max * hi))
 
 
 def locate_laser(obs):
@@ -192,11 +198,13 @@ def locate_laser(obs):
     within BOARD_REACH px of a board pixel, which stands in for PRR's plane mask (red
     background pixels are neither). Where none is found the centroid is the image centre.
     Fixed image processing without parameters: the same numbers in rollouts, updates and
-    policy_node. It looks only at the few pixels that can pass (red >= 200 and the smaller of
-    green and blue <= 175, which saturation >= 80 implies), so it costs a compare a pixel.
+    policy_node. It looks only at the few pixels that can pass (red >= LASER_VALUE_MIN and the
+    smaller of green and blue <= 255 - laser_sat_min, which the saturation rule implies), so it
+    costs a compare a pixel.
     """
     count, height, width = obs.shape[0], obs.shape[2], obs.shape[3]
-    candidate = (obs[:, 0] >= LASER_VALUE_MIN) & (torch.minimum(obs[:, 1], obs[:, 2]) <= 175)
+    candidate = ((obs[:, 0] >= LASER_VALUE_MIN)
+                 & (torch.minimum(obs[:, 1], obs[:, 2]) <= 255 - PRR.laser_sat_min))
     n, y, x = candidate.nonzero(as_tuple=True)
     keep = _red(obs[n, :, y, x].to(torch.int32))
     n, y, x = n[keep], y[keep], x[keep]
