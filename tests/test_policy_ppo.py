@@ -222,6 +222,37 @@ def test_the_update_recomputes_the_rollouts_numbers_with_the_laser_crop():
     assert not torch.equal(agent.cnn.conv1.weight, before)
 
 
+def adam_steps(opt):
+    return {int(state['step']) for state in opt.state.values()}
+
+
+def test_target_kl_stops_the_actor_once_the_policy_has_moved_that_far():
+    """target_kl: the actor steps until a minibatch's KL to the rollout policy passes it, and
+    then only the critic learns for the rest of the update; off (0), every minibatch steps
+    both, as the paper's fixed epochs."""
+    n_mb = 4 * 12 // 3                                       # epochs x sequences / per minibatch
+    after = {}
+    for target in (0.0, 1e-3):
+        cfg = tiny(epochs=4, actor_lr=1e-3, target_kl=target)
+        agent, buf = collect(cfg, ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=0))
+        seqs = ppo.prepare(cfg, buf)
+        opt_actor, opt_critic = ppo.make_optimizers(agent, cfg)
+        metrics = ppo.update(agent, opt_actor, opt_critic, seqs, cfg)
+        logp, _ = recompute(agent, seqs)
+        logratio = logp - seqs['logp']
+        after[target] = ((logratio.exp() - 1) - logratio).mean().item()
+        assert adam_steps(opt_critic) == {n_mb}
+        (actor_steps,) = adam_steps(opt_actor)
+        assert metrics['actor_steps'] == pytest.approx(actor_steps / n_mb)
+        if target == 0:
+            assert actor_steps == n_mb
+        else:
+            assert 1 <= actor_steps < n_mb
+    assert after[1e-3] < 3e-3 < after[0.0]          # it stops near the target
+    with pytest.raises(ValueError, match='target_kl'):
+        tiny(target_kl=-0.01).validate()
+
+
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():
     cfg = tiny(rollout_frames=192)
     env = ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=1)
@@ -262,7 +293,7 @@ def test_an_iteration_updates_the_networks_and_reports_every_metric():
     m = trainer.train_iteration()
     assert all(not torch.equal(a, b) for a, b in zip(before, trainer.agent.parameters()))
     for key in ('policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
-                'fps', 'env_time', 'inference_time', 'update_time'):
+                'actor_steps', 'fps', 'env_time', 'inference_time', 'update_time'):
         assert math.isfinite(m[key]), key
     assert m['frames'] == 96 and m['iteration'] == 1
 

@@ -52,6 +52,9 @@ class Config:
     clip_eps: float = 0.2          # ours: PPO's usual epsilon (paper gives none)
     c1: float = 1.0                # weight of the squared Bellman error L^QF
     c2: float = 0.01               # weight of the entropy bonus S
+    target_kl: float = 0.0         # ours, optional: the actor stops for the rest of an update once
+                                   # a minibatch's KL to the rollout policy passes this (the critic
+                                   # keeps its epochs); 0 = off (paper: fixed epochs)
     actor_lr: float = 5e-5         # CNN, actor core, mean head and log sigma
     encoder_lr: Optional[float] = None  # ours, optional: the CNN's own rate (None: actor_lr), e.g.
                                    # a slow encoder the critic trains beside a faster actor core
@@ -120,6 +123,8 @@ class Config:
             raise ValueError(f'curriculum must be one of {CURRICULA}, got {self.curriculum!r}')
         if not self.aux_coef >= 0:
             raise ValueError(f'aux_coef must be >= 0, got {self.aux_coef!r}')
+        if not self.target_kl >= 0:
+            raise ValueError(f'target_kl must be >= 0 (0: off), got {self.target_kl!r}')
         if not self.dpg_coef >= 0:
             raise ValueError(f'dpg_coef must be >= 0, got {self.dpg_coef!r}')
         if self.dpg_coef > 0 and self.critic != 'q':
@@ -177,7 +182,8 @@ SIZE_BOUNDS = {'hidden': (1, 2048), 'keypoints': (1, 512), 'laser_crop': (0, 96)
 LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 'reward': 'pr_cb_ms',
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
           'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0,
-          'dpg_coef': 0.0, 'critic_next_pixel': False, 'laser_crop': 0}
+          'dpg_coef': 0.0, 'critic_next_pixel': False, 'laser_crop': 0,
+          'target_kl': 0.0}
 
 
 RECIPES = {

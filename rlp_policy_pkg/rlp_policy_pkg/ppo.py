@@ -105,7 +105,10 @@ def cat_sequences(parts):
 
 def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     """cfg.epochs passes over minibatches of whole sequences -> metrics dict. With
-    train_actor=False only the critic learns (the actor's loss terms are left out)."""
+    train_actor=False only the critic learns (the actor's loss terms are left out). With
+    cfg.target_kl > 0 the actor also stops, for the rest of the update, at the first minibatch
+    whose KL to the rollout policy is above it; metrics['actor_steps'] is the fraction of
+    minibatches that stepped the actor."""
     n_seq = seqs['obs'].shape[1]
     per_mb = cfg.minibatch_frames // cfg.seq_len
     if cfg.value_norm:
@@ -114,8 +117,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     use_dpg = cfg.dpg_coef > 0 and train_actor
     position = torch.tensor(POSITION_MASK, device=seqs['obs'].device)
     sums = {'policy_loss': 0.0, 'q_loss': 0.0, 'entropy': 0.0, 'approx_kl': 0.0, 'clip_frac': 0.0,
-            'aux_loss': 0.0, 'dpg_loss': 0.0}
+            'aux_loss': 0.0, 'dpg_loss': 0.0, 'actor_steps': 0.0}
     n_mb = 0
+    actor_on = train_actor
     for _ in range(cfg.epochs):
         perm = torch.randperm(n_seq, device=seqs['obs'].device)
         for start in range(0, n_seq, per_mb):
@@ -128,6 +132,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             logp, entropy, q = out[:3]
             logratio = logp - mb['logp']
             ratio = logratio.exp()
+            approx_kl = ((ratio - 1) - logratio).mean().detach()
+            if actor_on and cfg.target_kl > 0 and approx_kl.item() > cfg.target_kl:
+                actor_on = False  # the policy has moved far enough from the one that acted
             adv = mb['adv']
             if cfg.norm_adv:
                 adv = (adv - adv.mean()) / (adv.std() + 1e-8)
@@ -136,14 +143,14 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             q_loss = (((q - mb['targets']) / agent.value_std) ** 2).mean()
             entropy = entropy.mean()
             loss = cfg.c1 * q_loss
-            if train_actor:
+            if actor_on:
                 loss = loss + policy_loss - cfg.c2 * entropy
             aux_loss = torch.zeros(())
-            if use_aux:
+            if use_aux and actor_on:
                 aux_loss = masked_mse(out[3], mb['aux'])
                 loss = loss + cfg.aux_coef * aux_loss
             dpg_loss = torch.zeros(())
-            if use_dpg:
+            if use_dpg and actor_on:
                 mean, slope = out[-2:]
                 inside = (ratio.detach() - 1).abs() <= cfg.clip_eps
                 dpg_loss = deterministic_pg_loss(mean, slope * mb['masks'] * position, inside)
@@ -155,7 +162,7 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             if cfg.max_grad_norm > 0:
                 torch.nn.utils.clip_grad_norm_(agent.actor_parameters(), cfg.max_grad_norm)
                 torch.nn.utils.clip_grad_norm_(agent.critic_parameters(), cfg.max_grad_norm)
-            if train_actor:
+            if actor_on:
                 opt_actor.step()
             opt_critic.step()
 
@@ -165,7 +172,8 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
                 sums['entropy'] += entropy.item()
                 sums['aux_loss'] += aux_loss.item()
                 sums['dpg_loss'] += dpg_loss.item()
-                sums['approx_kl'] += ((ratio - 1) - logratio).mean().item()
+                sums['approx_kl'] += approx_kl.item()
+                sums['actor_steps'] += float(actor_on)
                 sums['clip_frac'] += ((ratio - 1).abs() > cfg.clip_eps).float().mean().item()
             n_mb += 1
     if cfg.input_norm:

@@ -8,7 +8,7 @@ COLUMNS = ('iteration', 'frames', 'wall_time', 'fps', 'episodes', 'episode_rewar
            'episode_tau',
            'policy_loss', 'q_loss', 'entropy', 'approx_kl', 'clip_frac', 'explained_variance',
            'action_std', 'env_time', 'inference_time', 'update_time', 'comm_time', 'aux_loss',
-           'dpg_loss', 'restarted')
+           'dpg_loss', 'restarted', 'actor_steps')
 
 
 class RunLog:

@@ -46,11 +46,11 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'input_norm': 'input_norm', 'critic_trains_encoder': 'critic_trains_encoder',
              'encoder_lr': 'encoder_lr', 'noise_correlation': 'noise_correlation',
              'dpg_coef': 'dpg_coef', 'critic_next_pixel': 'critic_next_pixel',
-             'laser_crop': 'laser_crop'}
-# ...of which a resumed run may change these (the rest must match the checkpoint). The rates
-# and c2 anneal a run: its critic and Adam's moments carry on, only the step sizes change.
+             'laser_crop': 'laser_crop', 'target_kl': 'target_kl'}
+# ...of which a resumed run may change these (the rest must match the checkpoint). The rates,
+# c2 and target_kl anneal a run: its critic and Adam's moments carry on, only the steps change.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
-                     'encoder_lr', 'c2')
+                     'encoder_lr', 'c2', 'target_kl')
 # What shapes the actor: --init takes these from its checkpoint.
 ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden', 'laser_crop')
 
@@ -86,6 +86,10 @@ def build_parser():
     p.add_argument('--dpg-coef', type=float,
                    help="weight of a deterministic policy gradient beside PPO's: the mean action "
                         "moves up the Q critic's dQ/da (ours; default 0)")
+    p.add_argument('--target-kl', type=float, metavar='KL',
+                   help="stop the actor's epochs of an update once a minibatch's approximate KL "
+                        "to the rollout policy exceeds KL; the critic keeps its epochs "
+                        "(ours; default 0: off, every epoch as the paper)")
     p.add_argument('--critic-next-pixel', action=argparse.BooleanOptionalAction,
                    help="the critic's privileged state also holds where the laser and the nearest "
                         "remaining pattern pixel are (ours; default off)")
@@ -123,7 +127,8 @@ def build_parser():
     p.add_argument('--out', default=None, help='output directory (default runs/<curriculum>_s<seed>)')
     p.add_argument('--resume', nargs='?', const='auto', default=None, metavar='CHECKPOINT',
                    help='continue from CHECKPOINT (default: OUT/checkpoint.pt); only --frames, '
-                        '--ckpt-every, --precision, the rates and --c2 may differ from its run')
+                        '--ckpt-every, --precision, the rates, --c2 and --target-kl may differ '
+                        'from its run')
     p.add_argument('--init', metavar='CHECKPOINT',
                    help="start the actor from this checkpoint's actor (e.g. an imitation "
                         'policy.pt); its network, encoder and width are used, the critic starts fresh')
