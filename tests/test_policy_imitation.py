@@ -187,6 +187,21 @@ def test_cli_keypoint_encoder_round_resumes_into_a_second_round(tmp_path):
     assert load_policy(str(out / 'policy.pt')).uses_tau_step
 
 
+def test_cli_laser_crop_ships_an_actor_with_the_window_on_the_dot(tmp_path, capsys):
+    out = tmp_path / 'run'
+    argv = ['--rounds', '0', '--num-envs', '2', '--streams', '2', '--steps', '32',
+            '--blocks0', '1', '--updates0', '2', '--seq-len', '16', '--hidden', '16',
+            '--encoder', 'keypoints', '--eval-episodes', '1', '--threads', '1']
+    assert im.main(['--out', str(out), '--laser-crop', '16'] + argv) == 0
+    raw = torch.load(out / 'policy.pt', weights_only=True)
+    assert raw['config']['laser_crop'] == 16
+    assert 'cnn.base.conv1.weight' in raw['model']           # the encoder sits inside the crop's module
+    assert load_policy(str(out / 'policy.pt')).uses_tau_step
+    capsys.readouterr()
+    assert im.main(['--out', str(tmp_path / 'bad'), '--laser-crop', '10'] + argv) == 2
+    assert 'laser_crop' in capsys.readouterr().err
+
+
 @pytest.mark.skipif(torch.cuda.is_available(), reason='this machine has CUDA')
 def test_cli_device_cuda_without_cuda_is_a_clear_error(tmp_path, capsys):
     assert im.main(['--out', str(tmp_path / 'run'), '--device', 'cuda']) == 2

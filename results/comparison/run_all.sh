@@ -5,14 +5,16 @@
 #   bash results/comparison/run_all.sh            # all nine, in the background is wise:
 #   nohup bash results/comparison/run_all.sh > runs/comparison.log 2>&1 &
 #
-# FRAMES (default 1.5e6 a run, against the paper's 1e7) and RECIPE (the from-scratch recipe
-# every run shares) can be set from the environment. Then:
+# FRAMES (default 1,536,000 a run, 375 rollouts, against the paper's 1e7), RECIPE (the
+# from-scratch recipe every run shares) and THREADS (torch threads of the update, default 2;
+# 1 when another run shares the two cores) can be set from the environment. Then:
 #   python results/paper_comparison.py --group curricula --run eie=runs/cmp_eie ... (README.md)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 source .venv/bin/activate
 source ros2_ws/install/setup.bash
-FRAMES=${FRAMES:-1500000}
+FRAMES=${FRAMES:-1536000}
+THREADS=${THREADS:-2}
 # The from-scratch recipe that learns past the 0.9 plateau (results/README.md, "A view centred
 # on the dot"): the paper's PPO with our keypoint encoder, the window on the dot, input and
 # value normalization, a critic that trains the encoder and no entropy bonus.
@@ -27,7 +29,7 @@ run() {  # name, then the run's own flags
     [ -f "$dir/checkpoint.pt" ] && resume=(--resume)
     echo "cmp_$name: $(date -u +%FT%TZ) python -m rlp_policy_pkg.train $RECIPE $* --frames $FRAMES --out $dir ${resume[*]}"
     python -m rlp_policy_pkg.train $RECIPE "$@" --frames "$FRAMES" --out "$dir" \
-        --workers 1 --threads 2 --keep-every 100000 --ckpt-every 5 --no-tensorboard --quiet "${resume[@]}"
+        --workers 1 --threads "$THREADS" --keep-every 102400 --ckpt-every 5 --no-tensorboard --quiet "${resume[@]}"
 }
 
 # Curricula (Table 8, Fig. 13)

@@ -73,6 +73,9 @@ def build_parser():
     p.add_argument('--hidden', type=int, default=128)
     p.add_argument('--encoder', choices=ENCODERS, default='conv',
                    help="actor encoder: conv (the paper's) or keypoints (spatial softmax)")
+    p.add_argument('--laser-crop', type=int, default=0, metavar='PX',
+                   help='a PX x PX window of I_reduce centred on the laser dot beside the encoder '
+                        '(train --laser-crop; default 0: off)')
     p.add_argument('--tau-target', type=float, default=0.9, help='SDC level the policy asks for')
     p.add_argument('--p0', type=float, default=0.25, help='share of collected episodes at tau = 0')
     p.add_argument('--p1', type=float, default=0.25, help='share at tau = 1 (the rest: uniform)')
@@ -106,12 +109,16 @@ def main(argv=None):
         device = resolve_device(args.device)
     except ValueError as exc:
         return fail('imitate', str(exc))
-    cfg = sdc_config(args.hidden, args.seed, args.encoder)
+    try:
+        cfg = sdc_config(args.hidden, args.seed, args.encoder, args.laser_crop)
+    except ValueError as exc:
+        return fail('imitate', str(exc))
     agent = Agent(cfg)
     if args.head_gain:              # PPO's 0.01 head gain starves the CNN of gradient in BC
         layer_init(agent.mu_head, args.head_gain)
     agent.to(device)
-    print(f'imitate: {cfg.encoder} encoder, hidden {cfg.hidden}, on {device}', flush=True)
+    crop = f', laser crop {cfg.laser_crop} px' if cfg.laser_crop else ''
+    print(f'imitate: {cfg.encoder} encoder{crop}, hidden {cfg.hidden}, on {device}', flush=True)
     opt = torch.optim.Adam(agent.actor_parameters(), lr=args.lr)
     counters = {'round': -1, 'frames': 0, 'updates': 0, 'sample_frames': 0, 'wall_time': 0.0}
     best = math.inf

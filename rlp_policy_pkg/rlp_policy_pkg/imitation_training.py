@@ -74,9 +74,12 @@ def train_updates(agent, opt, dataset, updates, seq_len, rng, streams=32, device
     return losses, done, frames
 
 
-def sdc_config(hidden=128, seed=0, encoder='conv'):
+def sdc_config(hidden=128, seed=0, encoder='conv', laser_crop=0):
     """The config a shipped imitation actor is built from (curriculum sdc: tau step first)."""
-    return recipe('paper', curriculum='sdc', hidden=hidden, seed=seed, encoder=encoder)
+    cfg = recipe('paper', curriculum='sdc', hidden=hidden, seed=seed, encoder=encoder,
+                 laser_crop=laser_crop)
+    cfg.validate()
+    return cfg
 
 
 def policy_payload(agent, cfg, counters):
