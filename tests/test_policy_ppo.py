@@ -1,4 +1,5 @@
 """PPO (paper eqs. 7-10) with GAE, rollouts with recurrent state, curricula."""
+import copy
 import math
 
 import pytest
@@ -251,6 +252,43 @@ def test_target_kl_stops_the_actor_once_the_policy_has_moved_that_far():
     assert after[1e-3] < 3e-3 < after[0.0]          # it stops near the target
     with pytest.raises(ValueError, match='target_kl'):
         tiny(target_kl=-0.01).validate()
+
+
+@pytest.mark.parametrize('critic_trains_encoder', [False, True])
+def test_a_stopped_actor_is_evaluated_once_and_the_critic_learns_as_before(critic_trains_encoder):
+    """Once the actor has stopped, the critic's minibatches read Agent.fixed_actor's outputs
+    over the rollout: the same numbers as evaluating each minibatch in full, and the same
+    critic after an update as a loop that does so."""
+    cfg = tiny(epochs=3, critic_trains_encoder=critic_trains_encoder)
+    agent, buf = collect(cfg, ToyVectorEnv(3, max_steps=12, tau_mode='policy', seed=0))
+    seqs = ppo.prepare(cfg, buf)
+    _, logp, _ = agent.fixed_actor(seqs['obs'], seqs['actions'], seqs['starts'], seqs['masks'],
+                                   seqs['state0'][:2], seqs['prev_noise'], chunk=5)
+    torch.testing.assert_close(logp, recompute(agent, seqs)[0], rtol=0, atol=1e-6)
+
+    twin = copy.deepcopy(agent)
+    opt_actor, opt_critic = ppo.make_optimizers(agent, cfg)
+    torch.manual_seed(1)
+    ppo.update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=False)
+    _, twin_critic = ppo.make_optimizers(twin, cfg)
+    torch.manual_seed(1)                                     # the same minibatches
+    n_seq, per_mb = seqs['obs'].shape[1], cfg.minibatch_frames // cfg.seq_len
+    for _ in range(cfg.epochs):
+        perm = torch.randperm(n_seq)
+        for start in range(0, n_seq, per_mb):
+            idx = perm[start:start + per_mb]
+            mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
+            (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
+            q = twin.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
+                              ((ah, ac), (ch, cc)), prev_noise=mb['prev_noise'])[2]
+            twin_critic.zero_grad(set_to_none=True)
+            ((q - mb['targets']) ** 2).mean().backward()
+            torch.nn.utils.clip_grad_norm_(twin.critic_parameters(), cfg.max_grad_norm)
+            twin_critic.step()
+    for a, b in zip(agent.critic_parameters(), twin.critic_parameters()):
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-5)
+    for a, b in zip(agent.actor_parameters(), twin.actor_parameters()):
+        assert torch.equal(a, b)
 
 
 def test_tau_steps_train_only_tau_and_other_steps_only_positions():

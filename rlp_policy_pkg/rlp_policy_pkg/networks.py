@@ -487,6 +487,20 @@ class Agent(nn.Module):
         y, state = self.actor_core(features, starts, state)
         return features, self.mu_head(y), state
 
+    @torch.no_grad()
+    def fixed_actor(self, obs, action, starts, mask, state, prev_noise=None, chunk=16):
+        """evaluate()'s actor half without gradients: features, log-prob and entropy (T, B) of
+        training sequences, `chunk` sequences at a time (the encoder's activations of a whole
+        rollout would take gigabytes). For an update whose actor has stopped (ppo.update)."""
+        parts = []
+        for lo in range(0, obs.shape[1], chunk):
+            b = slice(lo, lo + chunk)
+            features, mu, _ = self.actor(obs[:, b], starts[:, b], tuple(s[:, b] for s in state))
+            mean, log_std = self.exploration(mu, None if prev_noise is None else prev_noise[:, b])
+            parts.append((features, masked_log_prob(mean, log_std, action[:, b], mask[:, b]),
+                          masked_entropy(log_std, mask[:, b])))
+        return tuple(torch.cat(p, 1) for p in zip(*parts))
+
     def critic(self, features, priv, action, starts, state, trace=False):
         """-> Q (T, B), new critic state (and with trace, what q_slope needs). `features`
         are detached here unless the critic trains the encoder (Config.critic_trains_encoder)."""

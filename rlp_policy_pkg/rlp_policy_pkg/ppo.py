@@ -108,7 +108,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
     train_actor=False only the critic learns (the actor's loss terms are left out). With
     cfg.target_kl > 0 the actor also stops, for the rest of the update, at the first minibatch
     whose KL to the rollout policy is above it; metrics['actor_steps'] is the fraction of
-    minibatches that stepped the actor."""
+    minibatches that stepped the actor. Once the actor has stopped, its outputs over the rollout
+    are computed once (Agent.fixed_actor) and the critic's minibatches read them, so they run
+    neither the encoder nor its backward pass."""
     n_seq = seqs['obs'].shape[1]
     per_mb = cfg.minibatch_frames // cfg.seq_len
     if cfg.value_norm:
@@ -120,16 +122,25 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
             'aux_loss': 0.0, 'dpg_loss': 0.0, 'actor_steps': 0.0}
     n_mb = 0
     actor_on = train_actor
+    fixed = None          # Agent.fixed_actor's (features, logp, entropy), once the actor stops
     for _ in range(cfg.epochs):
         perm = torch.randperm(n_seq, device=seqs['obs'].device)
         for start in range(0, n_seq, per_mb):
             idx = perm[start:start + per_mb]
             mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
             (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
-            out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
-                                 ((ah, ac), (ch, cc)), aux=use_aux, prev_noise=mb.get('prev_noise'),
-                                 slope=use_dpg)
-            logp, entropy, q = out[:3]
+            if actor_on:
+                out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
+                                     ((ah, ac), (ch, cc)), aux=use_aux,
+                                     prev_noise=mb.get('prev_noise'), slope=use_dpg)
+                logp, entropy, q = out[:3]
+            else:
+                if fixed is None:
+                    a0 = seqs['state0'][:2]
+                    fixed = agent.fixed_actor(seqs['obs'], seqs['actions'], seqs['starts'],
+                                              seqs['masks'], a0, seqs.get('prev_noise'))
+                features, logp, entropy = (x[:, idx] for x in fixed)
+                q, _ = agent.critic(features, mb['priv'], mb['actions'], mb['starts'], (ch, cc))
             logratio = logp - mb['logp']
             ratio = logratio.exp()
             approx_kl = ((ratio - 1) - logratio).mean().detach()
