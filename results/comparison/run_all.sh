@@ -17,8 +17,9 @@ FRAMES=${FRAMES:-1536000}
 THREADS=${THREADS:-2}
 # The from-scratch recipe that learns past the 0.9 plateau (results/README.md, "A view centred
 # on the dot"): the paper's PPO with our keypoint encoder, the window on the dot, input and
-# value normalization, a critic that trains the encoder and no entropy bonus.
-RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0}
+# value normalization, a critic that trains the encoder, no entropy bonus, and a KL limit on
+# each update (which also makes the late updates about twice as fast).
+RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0 --target-kl 0.05}
 OUT=${OUT:-runs}
 
 run() {  # name, then the run's own flags
