@@ -9,10 +9,11 @@
 # from-scratch recipe every run shares) and THREADS (torch threads of the update, default 2;
 # 1 when another run shares the two cores) can be set from the environment. Then:
 #   python results/paper_comparison.py --group curricula --run eie=runs/cmp_eie ... (README.md)
-set -euo pipefail
+set -eo pipefail
 cd "$(dirname "$0")/../.."
 source .venv/bin/activate
-source ros2_ws/install/setup.bash
+source ros2_ws/install/setup.bash      # colcon's setup reads unset variables: -u only after it
+set -u
 FRAMES=${FRAMES:-1536000}
 THREADS=${THREADS:-2}
 # The from-scratch recipe that learns past the 0.9 plateau (results/README.md, "A view centred
