@@ -202,6 +202,53 @@ def test_cli_laser_crop_ships_an_actor_with_the_window_on_the_dot(tmp_path, caps
     assert 'laser_crop' in capsys.readouterr().err
 
 
+def test_a_crop_less_actor_widened_with_the_laser_crop_acts_as_before(tmp_path):
+    torch.manual_seed(0)
+    cfg = training.sdc_config(hidden=16, encoder='keypoints')
+    old = Agent(cfg)
+    path = tmp_path / 'old.pt'
+    ckpt_io.save(path, training.policy_payload(old, cfg, {'round': 0}))
+    wide = Agent(training.sdc_config(hidden=16, encoder='keypoints', laser_crop=16))
+    ckpt_io.load_actor_into(wide, path)
+    env = SPRVectorEnv(3, tau=1.0, seed=0)
+    try:
+        obs, _ = env.reset(seed=0)
+        frames = [obs]
+        for _ in range(5):
+            obs, *_ = env.step(np.tile([0.5, -0.5, 0.0, 0.0], (3, 1)))
+            frames.append(obs)
+    finally:
+        env.close()
+    obs = torch.as_tensor(np.stack(frames))                   # (T, E, 3, 96, 96)
+    starts = torch.zeros(obs.shape[:2], dtype=torch.bool)
+    starts[0] = True
+    with torch.no_grad():
+        state = old.actor_core.initial_state(3)
+        features, mu_old, _ = old.actor(obs, starts, state)
+        wide_features, mu_wide, _ = wide.actor(obs, starts, state)
+    assert (wide_features[..., features.shape[-1]:] != 0).any()   # the crop sees something...
+    torch.testing.assert_close(mu_wide, mu_old, rtol=0, atol=1e-6)   # ...with zero weight yet
+    narrow = Agent(training.sdc_config(hidden=8, encoder='keypoints', laser_crop=16))
+    with pytest.raises(ckpt_io.CheckpointError, match='shape'):
+        ckpt_io.load_actor_into(narrow, path)
+
+
+def test_cli_init_continues_from_an_actor_and_can_widen_it_with_the_crop(tmp_path):
+    torch.manual_seed(0)
+    cfg = training.sdc_config(hidden=16, encoder='keypoints')
+    start = tmp_path / 'start.pt'
+    ckpt_io.save(start, training.policy_payload(Agent(cfg), cfg, {'round': 0}))
+    out = tmp_path / 'run'
+    assert im.main(['--out', str(out), '--init', str(start), '--laser-crop', '16', '--rounds', '0',
+                    '--num-envs', '2', '--streams', '2', '--steps', '32', '--blocks0', '1',
+                    '--updates0', '2', '--seq-len', '16', '--eval-episodes', '1',
+                    '--threads', '1']) == 0
+    raw = torch.load(out / 'policy.pt', weights_only=True)
+    assert raw['config']['hidden'] == 16 and raw['config']['encoder'] == 'keypoints'
+    assert raw['config']['laser_crop'] == 16
+    assert im.main(['--out', str(tmp_path / 'bad'), '--init', str(tmp_path / 'missing.pt')]) == 2
+
+
 @pytest.mark.skipif(torch.cuda.is_available(), reason='this machine has CUDA')
 def test_cli_device_cuda_without_cuda_is_a_clear_error(tmp_path, capsys):
     assert im.main(['--out', str(tmp_path / 'run'), '--device', 'cuda']) == 2

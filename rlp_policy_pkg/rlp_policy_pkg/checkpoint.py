@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from .config import Config
-from .networks import Agent
+from .networks import Agent, LaserCrop
 
 FORMAT = 'rlp-policy-checkpoint'
 VERSION = 1
@@ -166,3 +166,30 @@ def load_actor(path, device='cpu'):
     actor = {k: v for k, v in ckpt['model'].items() if k.startswith(ACTOR_PREFIXES)}
     agent.load_state_dict(actor, strict=False)
     return Policy(agent, device)
+
+
+def load_actor_into(agent, path):
+    """Loads the actor of checkpoint `path` into `agent` (its actor's shape, Config's
+    ACTOR_FIELDS, must be the checkpoint's), or widens a checkpoint without the laser crop
+    into an agent with one: the encoder becomes the crop module's `base`, the core's input
+    layer gets zero weights for the crop's features, so the widened actor acts exactly as the
+    checkpoint's until training moves those weights. CheckpointError if neither fits."""
+    ckpt = load(path)
+    saved, model = ckpt['config'], ckpt['model']
+    if saved.laser_crop == 0 and isinstance(agent.cnn, LaserCrop):
+        if saved.input_norm:
+            raise CheckpointError(f'checkpoint {path}: an actor with input_norm cannot be widened '
+                                  'with the laser crop (its feature statistics have no crop part)')
+        model = {('cnn.base.' + k[4:] if k.startswith('cnn.') else k): v for k, v in model.items()}
+        layer = next(k for k, p in agent.named_parameters() if p is agent.actor_core.input_layer.weight)
+        old = model.get(layer)
+        new = agent.state_dict()[layer]
+        if old is not None and old.shape[0] == new.shape[0] and old.shape[1] < new.shape[1]:
+            model[layer] = torch.cat([old, old.new_zeros(old.shape[0], new.shape[1] - old.shape[1])], 1)
+        fresh = {k: v for k, v in agent.state_dict().items()
+                 if k.startswith('cnn.') and not k.startswith('cnn.base.')}
+        model.update(fresh)                       # the crop's CNN: its own initialization
+    check_state_dict(path, model, agent.state_dict(), only=ACTOR_PREFIXES)
+    agent.load_state_dict({k: v for k, v in model.items() if k.startswith(ACTOR_PREFIXES)},
+                          strict=False)
+    return ckpt

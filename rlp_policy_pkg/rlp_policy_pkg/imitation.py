@@ -76,6 +76,10 @@ def build_parser():
     p.add_argument('--laser-crop', type=int, default=0, metavar='PX',
                    help='a PX x PX window of I_reduce centred on the laser dot beside the encoder '
                         '(train --laser-crop; default 0: off)')
+    p.add_argument('--init', metavar='CHECKPOINT',
+                   help="start from this actor (its encoder, width and keypoints; with "
+                        "--laser-crop, a crop-less actor is widened: it acts as before until "
+                        "the crop's weights move)")
     p.add_argument('--tau-target', type=float, default=0.9, help='SDC level the policy asks for')
     p.add_argument('--p0', type=float, default=0.25, help='share of collected episodes at tau = 0')
     p.add_argument('--p1', type=float, default=0.25, help='share at tau = 1 (the rest: uniform)')
@@ -110,11 +114,17 @@ def main(argv=None):
     except ValueError as exc:
         return fail('imitate', str(exc))
     try:
-        cfg = sdc_config(args.hidden, args.seed, args.encoder, args.laser_crop)
-    except ValueError as exc:
+        shape = {'hidden': args.hidden, 'encoder': args.encoder}
+        if args.init:
+            saved = ckpt_io.load(args.init)['config']
+            shape = {'hidden': saved.hidden, 'encoder': saved.encoder, 'keypoints': saved.keypoints}
+        cfg = sdc_config(seed=args.seed, laser_crop=args.laser_crop, **shape)
+        agent = Agent(cfg)
+        if args.init:
+            ckpt_io.load_actor_into(agent, args.init)
+    except (ValueError, ckpt_io.CheckpointError) as exc:
         return fail('imitate', str(exc))
-    agent = Agent(cfg)
-    if args.head_gain:              # PPO's 0.01 head gain starves the CNN of gradient in BC
+    if args.head_gain and not args.init:   # PPO's 0.01 head gain starves the CNN of gradient in BC
         layer_init(agent.mu_head, args.head_gain)
     agent.to(device)
     crop = f', laser crop {cfg.laser_crop} px' if cfg.laser_crop else ''

@@ -74,10 +74,11 @@ def train_updates(agent, opt, dataset, updates, seq_len, rng, streams=32, device
     return losses, done, frames
 
 
-def sdc_config(hidden=128, seed=0, encoder='conv', laser_crop=0):
+def sdc_config(hidden=128, seed=0, encoder='conv', laser_crop=0, keypoints=None):
     """The config a shipped imitation actor is built from (curriculum sdc: tau step first)."""
+    extra = {} if keypoints is None else {'keypoints': keypoints}
     cfg = recipe('paper', curriculum='sdc', hidden=hidden, seed=seed, encoder=encoder,
-                 laser_crop=laser_crop)
+                 laser_crop=laser_crop, **extra)
     cfg.validate()
     return cfg
 
