@@ -1,4 +1,5 @@
 """results/comparison/run_all.sh: the nine runs of the paper's comparisons, each resumable."""
+import fcntl
 import os
 import subprocess
 
@@ -10,29 +11,33 @@ TOY_RECIPE = ('--env toy --rollout-frames 96 --envs-per-worker 4 --seq-len 8 '
 RUNS = ('sdc', 'ere', 'lic', 'eie', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr')
 
 
-def run_all(out, frames):
+def run_all(out, frames, *names):
     env = dict(os.environ, RECIPE=TOY_RECIPE, FRAMES=str(frames), OUT=str(out), THREADS='1')
-    return subprocess.run(['bash', str(REPO / 'results' / 'comparison' / 'run_all.sh')], env=env,
-                          capture_output=True, text=True, timeout=600)
-
-
-def test_run_all_makes_nine_runs_skips_the_finished_and_resumes_the_stopped(tmp_path):
-    proc = run_all(tmp_path, 96)
+    proc = subprocess.run(['bash', str(REPO / 'results' / 'comparison' / 'run_all.sh'), *names],
+                          env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    for name in RUNS:
-        assert (tmp_path / f'cmp_{name}' / 'policy.pt').is_file(), name
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith('cmp_')]
-    assert len(lines) == 9 and all('python -m rlp_policy_pkg.train' in ln for ln in lines)
+    return [line for line in proc.stdout.splitlines() if line.startswith('cmp_')]
+
+
+def test_run_all_makes_the_nine_runs_once_each_and_resumes_a_stopped_one(tmp_path):
+    # another instance holds cmp_sdc: this one makes the other eight
+    with open(tmp_path / 'cmp_sdc.lock', 'w') as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        lines = run_all(tmp_path, 96)
+    assert lines[0] == 'cmp_sdc: another instance is making it'
+    assert len(lines) == 9 and all('python -m rlp_policy_pkg.train' in ln for ln in lines[1:])
     assert '--network lstm3' in lines[RUNS.index('lstm3')]
     assert '--reward pr ' in lines[RUNS.index('pr')] + ' '
-    again = run_all(tmp_path, 96)
-    assert again.returncode == 0
-    assert [ln for ln in again.stdout.splitlines() if ln.startswith('cmp_')] == \
-        [f'cmp_{name}: done' for name in RUNS]
+    for name in RUNS[1:]:
+        assert (tmp_path / f'cmp_{name}' / 'policy.pt').is_file(), name
+    assert not (tmp_path / 'cmp_sdc').exists()
+    # names on the command line: only those
+    lines = run_all(tmp_path, 96, 'sdc')
+    assert len(lines) == 1 and lines[0].startswith('cmp_sdc: ') and '--curriculum sdc' in lines[0]
+    assert run_all(tmp_path, 96) == [f'cmp_{name}: done' for name in RUNS]
     # a run stopped before its end (no policy.pt) continues from its checkpoint
     (tmp_path / 'cmp_sdc' / 'policy.pt').unlink()
-    longer = run_all(tmp_path, 192)
-    assert longer.returncode == 0, longer.stderr[-2000:]
-    assert '--resume' in longer.stdout.splitlines()[0]
+    lines = run_all(tmp_path, 192)
+    assert '--resume' in lines[0] and lines[1:] == [f'cmp_{name}: done' for name in RUNS[1:]]
     rows = (tmp_path / 'cmp_sdc' / 'progress.csv').read_text().splitlines()[1:]
     assert [r.split(',')[1] for r in rows] == ['96', '192']

@@ -4,6 +4,10 @@
 #
 #   bash results/comparison/run_all.sh            # all nine, in the background is wise:
 #   nohup bash results/comparison/run_all.sh > runs/comparison.log 2>&1 &
+#   bash results/comparison/run_all.sh ere lic    # only these (names as below)
+#
+# Two instances may run side by side (one on each core, THREADS=1): each run holds a lock,
+# OUT/cmp_NAME.lock, and an instance skips a run another one is making.
 #
 # FRAMES (default 1,536,000 a run, 375 rollouts, against the paper's 1e7), RECIPE (the
 # from-scratch recipe every run shares) and THREADS (torch threads of the update, default 2;
@@ -23,15 +27,22 @@ THREADS=${THREADS:-2}
 RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0 --target-kl 0.05}
 OUT=${OUT:-runs}
 
+ONLY=" $* "
+mkdir -p "$OUT"
+
 run() {  # name, then the run's own flags
     local name=$1; shift
-    local dir="$OUT/cmp_$name"
+    local dir="$OUT/cmp_$name" lock
+    if [ "$ONLY" != "  " ] && [[ "$ONLY" != *" $name "* ]]; then return; fi
     if [ -f "$dir/policy.pt" ]; then echo "cmp_$name: done"; return; fi
+    exec {lock}>"$dir.lock"
+    if ! flock -n "$lock"; then echo "cmp_$name: another instance is making it"; exec {lock}>&-; return; fi
     local resume=()
     [ -f "$dir/checkpoint.pt" ] && resume=(--resume)
     echo "cmp_$name: $(date -u +%FT%TZ) python -m rlp_policy_pkg.train $RECIPE $* --frames $FRAMES --out $dir ${resume[*]}"
     python -m rlp_policy_pkg.train $RECIPE "$@" --frames "$FRAMES" --out "$dir" \
         --workers 1 --threads "$THREADS" --keep-every 102400 --ckpt-every 5 --no-tensorboard --quiet "${resume[@]}"
+    exec {lock}>&-
 }
 
 # Curricula (Table 8, Fig. 13)
