@@ -43,6 +43,8 @@ run() {  # name, then the run's own flags
     python -m rlp_policy_pkg.train $RECIPE "$@" --frames "$FRAMES" --out "$dir" \
         --workers 1 --threads "$THREADS" --keep-every 102400 --ckpt-every 5 --no-tensorboard --quiet "${resume[@]}"
     exec {lock}>&-
+    # a run stopped by a signal saves its checkpoint and exits 0: stop here, not at the next run
+    if [ ! -f "$dir/policy.pt" ]; then echo "cmp_$name: stopped before its end"; exit 0; fi
 }
 
 # Curricula (Table 8, Fig. 13)
