@@ -2,7 +2,10 @@
 
 Times Policy.act (checkpoint.load_actor's object): uint8 frame in, action out, LSTM state
 kept, over a stream of frames, for the paper's network (freshly initialized) and the shipped
-model (policy_node's default). Goal (issue 6): p99 under 2 ms.
+model (policy_node's default). The frames are real I_reduce images of one SPR episode (the
+shipped model's window on the dot looks for the dot in them; on random noise that search
+would see thousands of candidates a frame, where a camera frame has a handful). Goal
+(issue 6): p99 under 2 ms.
 """
 import os
 import sys
@@ -32,11 +35,24 @@ def shipped_model():
 NETWORKS = {'paper': paper_network, 'shipped': shipped_model}
 
 
-def measure(network, threads, frames):
+def episode_frames(n=16):
+    """n I_reduce frames (n, 1, 3, 96, 96) of an SPR episode whose dot moves across the board."""
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    env = SPRVectorEnv(1, tau=1.0, seed=0)
+    try:
+        obs, _ = env.reset(seed=0)
+        frames = [np.asarray(obs)]
+        for _ in range(n - 1):
+            obs, *_ = env.step(np.array([[1.0, -1.0, 0.0, 0.0]]))
+            frames.append(np.asarray(obs))
+    finally:
+        env.close()
+    return np.stack(frames)
+
+
+def measure(network, threads, frames, stream):
     torch.set_num_threads(threads)
     policy = NETWORKS[network]()
-    rng = np.random.default_rng(0)
-    stream = rng.integers(0, 256, (16, 1, 3, 96, 96), dtype=np.uint8)
     policy.reset(1)
     for i in range(50):                                # warm-up
         policy.act(stream[i % 16])
@@ -55,7 +71,8 @@ def main():
     args = parser(__doc__.split('\n')[0]).parse_args()
     cores = len(os.sched_getaffinity(0))
     frames = 1000 if args.quick else 5000
-    runs = [measure(n, t, frames) for n in NETWORKS for t in sorted({1, cores})]
+    stream = episode_frames()
+    runs = [measure(n, t, frames, stream) for n in NETWORKS for t in sorted({1, cores})]
     for r in runs:
         print(f"{r['network']}, threads {r['threads']}: p50 {r['p50_ms']:.3f} ms, "
               f"p99 {r['p99_ms']:.3f} ms, max {r['max_ms']:.3f} ms over {r['frames']} frames")
@@ -64,9 +81,11 @@ def main():
     shipped = best['shipped']
     cfg = load(default_model_path())['config']
     report('policy_latency', {'runs': runs, 'best': best, 'goal_p99_ms': 2.0, 'cores': cores,
-                              'shipped_encoder': cfg.encoder, 'shipped_hidden': cfg.hidden},
+                              'shipped_encoder': cfg.encoder, 'shipped_hidden': cfg.hidden,
+                              'shipped_laser_crop': cfg.laser_crop},
            f"{shipped['p99_ms']:.3f}", 'ms p99',
-           f"shipped model ({cfg.encoder} encoder, hidden {cfg.hidden}), batch 1, CPU, "
+           f"shipped model ({cfg.encoder} encoder, laser crop {cfg.laser_crop}, hidden {cfg.hidden}), "
+           f"batch 1, CPU, "
            f"{shipped['threads']} thread(s); p50 {shipped['p50_ms']:.3f} ms; "
            f"{2.0 / shipped['p99_ms']:.1f}x under the 2 ms goal; the paper's network "
            f"p99 {best['paper']['p99_ms']:.3f} ms")
