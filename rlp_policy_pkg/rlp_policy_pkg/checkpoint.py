@@ -130,7 +130,7 @@ class Policy:
         self.state = self.agent.actor_core.initial_state(self.n, self.device)
         self.starts = torch.ones(self.n, dtype=torch.bool, device=self.device)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def act(self, obs, info=None, deterministic=True, starts=None):
         """obs uint8 (n, 3, 96, 96) -> raw actions (n, 4) float32 (dx, dy, dz, tau logit).
 
