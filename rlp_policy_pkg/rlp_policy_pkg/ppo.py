@@ -127,7 +127,9 @@ def update(agent, opt_actor, opt_critic, seqs, cfg, train_actor=True):
         perm = torch.randperm(n_seq, device=seqs['obs'].device)
         for start in range(0, n_seq, per_mb):
             idx = perm[start:start + per_mb]
-            mb = {k: v[:, idx] for k, v in seqs.items() if k != 'state0'}
+            # a stopped actor's minibatches read `fixed`, not the images
+            mb = {k: v[:, idx] for k, v in seqs.items()
+                  if k != 'state0' and (actor_on or k != 'obs')}
             (ah, ac, ch, cc) = (s[:, idx] for s in seqs['state0'])
             if actor_on:
                 out = agent.evaluate(mb['obs'], mb['priv'], mb['actions'], mb['starts'], mb['masks'],
