@@ -26,7 +26,8 @@ def goals(summary):
     gt = {tau: summary['sdc'][tau]['learned_mean_remaining_gt'] for tau in ('0.0', '1.0')}
     return {'tau1_learned_gt_le_0.128': gt['1.0'] <= 0.128,
             'tau0_learned_gt_le_0.082': gt['0.0'] <= 0.082,
-            'stretch_tau1_le_0.06': gt['1.0'] <= 0.06}
+            'stretch_tau1_le_0.06': gt['1.0'] <= 0.06,
+            'finetune_tau1_le_0.04': gt['1.0'] <= 0.04}         # issue 14's fine-tuning goal
 
 
 def evaluation_of(summary):
