@@ -162,19 +162,18 @@ def load_actor(path, device='cpu'):
         agent = Agent(ckpt['config'])
     except ValueError as exc:
         raise CheckpointError(f'checkpoint {path} has a bad config: {exc}') from None
-    check_state_dict(path, ckpt['model'], agent.state_dict(), only=ACTOR_PREFIXES)
-    actor = {k: v for k, v in ckpt['model'].items() if k.startswith(ACTOR_PREFIXES)}
-    agent.load_state_dict(actor, strict=False)
+    load_actor_into(agent, path, ckpt)
     return Policy(agent, device)
 
 
-def load_actor_into(agent, path):
+def load_actor_into(agent, path, ckpt=None):
     """Loads the actor of checkpoint `path` into `agent` (its actor's shape, Config's
     ACTOR_FIELDS, must be the checkpoint's), or widens a checkpoint without the laser crop
     into an agent with one: the encoder becomes the crop module's `base`, the core's input
     layer gets zero weights for the crop's features, so the widened actor acts exactly as the
-    checkpoint's until training moves those weights. CheckpointError if neither fits."""
-    ckpt = load(path)
+    checkpoint's until training moves those weights. CheckpointError if neither fits. `ckpt`:
+    the checkpoint already read with load(path), so it is not read twice."""
+    ckpt = load(path) if ckpt is None else ckpt
     saved, model = ckpt['config'], ckpt['model']
     if saved.laser_crop == 0 and isinstance(agent.cnn, LaserCrop):
         if saved.input_norm:

@@ -115,13 +115,14 @@ def main(argv=None):
         return fail('imitate', str(exc))
     try:
         shape = {'hidden': args.hidden, 'encoder': args.encoder}
-        if args.init:
-            saved = ckpt_io.load(args.init)['config']
+        init = ckpt_io.load(args.init) if args.init else None
+        if init:
+            saved = init['config']
             shape = {'hidden': saved.hidden, 'encoder': saved.encoder, 'keypoints': saved.keypoints}
         cfg = sdc_config(seed=args.seed, laser_crop=args.laser_crop, **shape)
         agent = Agent(cfg)
-        if args.init:
-            ckpt_io.load_actor_into(agent, args.init)
+        if init:
+            ckpt_io.load_actor_into(agent, args.init, init)
     except (ValueError, ckpt_io.CheckpointError) as exc:
         return fail('imitate', str(exc))
     if args.head_gain and not args.init:   # PPO's 0.01 head gain starves the CNN of gradient in BC
