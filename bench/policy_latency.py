@@ -19,7 +19,7 @@ from _common import parser, report  # noqa: E402
 
 from rlp_policy_pkg.checkpoint import Policy, load, load_actor  # noqa: E402
 from rlp_policy_pkg.config import recipe  # noqa: E402
-from rlp_policy_pkg.networks import Agent  # noqa: E402
+from rlp_policy_pkg.networks import Agent, _locate_laser_torch, locate_laser  # noqa: E402
 from rlp_policy_pkg.policies import default_model_path  # noqa: E402
 
 
@@ -67,11 +67,37 @@ def measure(network, threads, frames, stream):
             'mean_ms': float(ms.mean()), 'max_ms': float(ms.max())}
 
 
+def laser_search(stream, repeats):
+    """The shipped model's dot search alone: its CPU (numpy) form against the torch form
+    (CUDA's, and the CPU's before), at batch 1 (policy_node) and 512 (a training minibatch),
+    interleaved so that both see the same machine. Median ms a call."""
+    torch.set_num_threads(1)
+    single = [torch.as_tensor(f) for f in stream]
+    batch = torch.as_tensor(np.concatenate([stream[:, 0]] * 32))
+    figures = {}
+    for label, calls in (('batch1', lambda fn, i: fn(single[i % 16])), ('batch512', lambda fn, i: fn(batch))):
+        n = repeats if label == 'batch1' else max(repeats // 200, 5)
+        times = {'numpy': [], 'torch': []}
+        for i in range(n):
+            for name, fn in (('numpy', locate_laser), ('torch', _locate_laser_torch)):
+                t0 = time.perf_counter()
+                calls(fn, i)
+                times[name].append(time.perf_counter() - t0)
+        med = {k: float(np.median(v)) * 1e3 for k, v in times.items()}
+        figures[label] = {'numpy_ms': med['numpy'], 'torch_ms': med['torch'],
+                          'speedup': med['torch'] / med['numpy']}
+    return figures
+
+
 def main():
     args = parser(__doc__.split('\n')[0]).parse_args()
     cores = len(os.sched_getaffinity(0))
     frames = 1000 if args.quick else 5000
     stream = episode_frames()
+    search = laser_search(stream, frames)
+    for label, f in search.items():
+        print(f"laser search, {label}: numpy {f['numpy_ms']:.3f} ms, torch {f['torch_ms']:.3f} ms "
+              f"({f['speedup']:.1f}x)")
     runs = [measure(n, t, frames, stream) for n in NETWORKS for t in sorted({1, cores})]
     for r in runs:
         print(f"{r['network']}, threads {r['threads']}: p50 {r['p50_ms']:.3f} ms, "
@@ -81,6 +107,7 @@ def main():
     shipped = best['shipped']
     cfg = load(default_model_path())['config']
     report('policy_latency', {'runs': runs, 'best': best, 'goal_p99_ms': 2.0, 'cores': cores,
+                              'laser_search': search,
                               'shipped_encoder': cfg.encoder, 'shipped_hidden': cfg.hidden,
                               'shipped_laser_crop': cfg.laser_crop},
            f"{shipped['p99_ms']:.3f}", 'ms p99',

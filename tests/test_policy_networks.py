@@ -461,6 +461,35 @@ def test_the_laser_is_where_prr_sees_it_on_simulated_frames():
     assert found >= 150
 
 
+def test_the_numpy_and_torch_forms_of_the_laser_search_give_the_same_numbers():
+    """locate_laser runs numpy on the CPU and torch elsewhere (CUDA): the same dot, bit for bit,
+    on simulated frames, on noise (thousands of candidates, many near a board pixel) and on
+    dots at the image's edges, where the board test's window leaves the image."""
+    import numpy as np
+    from rlp_policy_pkg.networks import _locate_laser_numpy, _locate_laser_torch
+    from rlp_policy_pkg.vector_env import SPRVectorEnv
+    env = SPRVectorEnv(8, tau=1.0, seed=7)
+    rng = np.random.default_rng(7)
+    try:
+        frames = [env.reset()[0]]
+        for _ in range(10):
+            frames.append(env.step(rng.normal(0, 1.5, (8, 4)).astype(np.float32))[0])
+    finally:
+        env.close()
+    edges = torch.stack([board_with_dot(dot, board=(0, 0, 96, 96))
+                         for dot in ((1, 1), (94, 94), (1, 94), (94, 48))])
+    noise = torch.as_tensor(rng.integers(0, 256, (8, 3, 96, 96), dtype=np.uint8))
+    blank = torch.zeros((2, 3, 96, 96), dtype=torch.uint8)
+    batches = [torch.as_tensor(np.concatenate(frames)), edges, noise, blank]
+    for obs in batches:
+        centre_np, seen_np = _locate_laser_numpy(obs.numpy())
+        centre, seen = _locate_laser_torch(obs)
+        assert seen.tolist() == seen_np.tolist()
+        assert torch.equal(centre, torch.from_numpy(centre_np))
+    assert seen_np.sum() == 0 and _locate_laser_numpy(noise.numpy())[1].all()
+    assert _locate_laser_numpy(edges.numpy())[1].all()
+
+
 def test_the_crop_is_centred_on_the_nearest_pixel_and_filled_outside_the_image():
     from rlp_policy_pkg.networks import crop_at
     img = torch.arange(96 * 96, dtype=torch.int64).view(1, 1, 96, 96)

@@ -29,6 +29,7 @@ updates alike, so both compute the same numbers; inference (Policy) stays float3
 import contextlib
 import math
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -175,18 +176,20 @@ def _red(px):
     """PRR's laser colour rule (prr.laser_mask: |hue - red| <= laser_hue_halfwidth OpenCV
     units, saturation >= laser_sat_min) on (..., 3) int32 RGB, for bright pixels (max channel
     >= LASER_VALUE_MIN). With red the largest channel, hue = 60 (g - b) / (hi - lo) degrees,
-    and an OpenCV unit is 2 degrees."""
-    r, g, b = px.unbind(-1)
-    hi, lo = px.amax(-1), px.amin(-1)
-    return ((r >= hi) & ((g - b).abs() * 30 <= PRR.laser_hue_halfwidth * (hi - lo))
+    and an OpenCV unit is 2 degrees. `px`: a torch tensor or a numpy array."""
+    xp = np if isinstance(px, np.ndarray) else torch
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    hi, lo = xp.amax(px, -1), xp.amin(px, -1)
+    return ((r >= hi) & (abs(g - b) * 30 <= PRR.laser_hue_halfwidth * (hi - lo))
             & ((hi - lo) * 255 >= PRR.laser_sat_min * hi) & (hi >= LASER_VALUE_MIN))
 
 
 def _board(px):
     """PRR's plane threshold (gray >= plane_gray_min, saturation <= plane_sat_max) on (..., 3)
-    int32 RGB."""
-    r, g, b = px.unbind(-1)
-    hi, lo = px.amax(-1), px.amin(-1)
+    int32 RGB, a torch tensor or a numpy array."""
+    xp = np if isinstance(px, np.ndarray) else torch
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    hi, lo = xp.amax(px, -1), xp.amin(px, -1)
     return ((299 * r + 587 * g + 114 * b >= 1000 * PRR.plane_gray_min)
             & ((hi - lo) * 255 <= PRR.plane_sat_max * hi))
 
@@ -199,13 +202,45 @@ def locate_laser(obs):
     background pixels are neither). Where none is found the centroid is the image centre.
     Fixed image processing without parameters: the same numbers in rollouts, updates and
     policy_node. It looks only at the few pixels that can pass (red >= LASER_VALUE_MIN and the
-    smaller of green and blue <= 255 - laser_sat_min, which the saturation rule implies), so it
-    costs a compare a pixel.
+    smaller of green and blue <= 255 - laser_sat_min, which the saturation rule implies).
+    On the CPU it runs in numpy, whose small-array operations cost a fraction of torch's
+    (a frame has a handful of candidates, and policy_node calls this once a frame); the torch
+    form, for CUDA tensors, computes the same numbers (tests/test_policy_networks.py).
     """
+    if obs.device.type == 'cpu':
+        centre, seen = _locate_laser_numpy(obs.numpy())
+        return torch.from_numpy(centre), torch.from_numpy(seen)
+    return _locate_laser_torch(obs)
+
+
+def _candidates(obs):
+    """The pixels (B, H, W) that can pass: red >= LASER_VALUE_MIN, min(green, blue) <= 255 - laser_sat_min."""
+    minimum = np.minimum if isinstance(obs, np.ndarray) else torch.minimum
+    return (obs[:, 0] >= LASER_VALUE_MIN) & (minimum(obs[:, 1], obs[:, 2]) <= 255 - PRR.laser_sat_min)
+
+
+def _locate_laser_numpy(obs):
+    count, _, height, width = obs.shape
+    n, y, x = np.nonzero(_candidates(obs))
+    keep = _red(obs[n, :, y, x].astype(np.int32))
+    n, y, x = n[keep], y[keep], x[keep]
+    offsets = np.arange(-BOARD_REACH, BOARD_REACH + 1)
+    rows = y[:, None, None] + offsets[:, None]                           # (K, 5, 1)
+    cols = x[:, None, None] + offsets                                    # (K, 1, 5)
+    # clipped to the image: a window past an edge then repeats pixels it holds anyway
+    near_px = obs[n[:, None, None], :, rows.clip(0, height - 1), cols.clip(0, width - 1)]
+    near = _board(near_px.astype(np.int32)).any((1, 2))
+    n, y, x = n[near], y[near], x[near]
+    pixels = np.bincount(n, minlength=count).astype(np.float32)
+    sums = np.stack([np.bincount(n, x, count), np.bincount(n, y, count)], -1).astype(np.float32)
+    seen = pixels > 0
+    centre = np.array([(width - 1) / 2, (height - 1) / 2], np.float32)
+    return np.where(seen[:, None], sums / np.maximum(pixels, 1)[:, None], centre), seen
+
+
+def _locate_laser_torch(obs):
     count, height, width = obs.shape[0], obs.shape[2], obs.shape[3]
-    candidate = ((obs[:, 0] >= LASER_VALUE_MIN)
-                 & (torch.minimum(obs[:, 1], obs[:, 2]) <= 255 - PRR.laser_sat_min))
-    n, y, x = candidate.nonzero(as_tuple=True)
+    n, y, x = _candidates(obs).nonzero(as_tuple=True)
     keep = _red(obs[n, :, y, x].to(torch.int32))
     n, y, x = n[keep], y[keep], x[keep]
     reach = BOARD_REACH
