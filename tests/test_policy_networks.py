@@ -315,6 +315,41 @@ def test_bf16_precision_stays_close_to_fp32_and_keeps_heads_in_fp32():
         agent.set_precision('fp8')
 
 
+@pytest.mark.parametrize('encoder', ['conv', 'keypoints'])
+def test_channels_last_weights_compute_what_contiguous_ones_do_and_survive_a_checkpoint(encoder, tmp_path):
+    """Agent keeps its convolutions channels_last (oneDNN's layout); the layout is speed only:
+    the same weights in the plain layout give the same numbers, and a saved and loaded actor
+    keeps it."""
+    import copy
+    from rlp_policy_pkg import checkpoint
+    torch.manual_seed(0)
+    cfg = Config(hidden=16, encoder=encoder, laser_crop=24 if encoder == 'keypoints' else 0)
+    agent = Agent(cfg)
+    convs = [m.weight for m in agent.cnn.modules() if isinstance(m, torch.nn.Conv2d)]
+    assert all(w.is_contiguous(memory_format=torch.channels_last) for w in convs)
+    assert any(not w.is_contiguous() for w in convs)          # (a 1x1 kernel is both)
+    plain = copy.deepcopy(agent)
+    for m in plain.cnn.modules():
+        if isinstance(m, torch.nn.Conv2d):
+            m.weight.data = m.weight.data.contiguous()
+    obs, priv, action = batch()
+    starts = torch.zeros(T, B, dtype=torch.bool)
+    mask = torch.ones(T, B, 4)
+    state = agent.initial_state(B)
+    for precision in ('fp32', 'bf16'):
+        with torch.no_grad():
+            a = agent.set_precision(precision).evaluate(obs, priv, action, starts, mask, state)
+            b = plain.set_precision(precision).evaluate(obs, priv, action, starts, mask, state)
+        for x, y in zip(a, b):
+            torch.testing.assert_close(x, y, rtol=1e-5, atol=1e-5)
+    path = tmp_path / 'policy.pt'
+    checkpoint.save(path, {'format': checkpoint.FORMAT, 'version': checkpoint.VERSION, 'kind': 'policy',
+                           'config': cfg.to_dict(), 'model': agent.state_dict(), 'counters': {}})
+    loaded = checkpoint.load_actor(path).agent
+    assert all(m.weight.is_contiguous(memory_format=torch.channels_last)
+               for m in loaded.cnn.modules() if isinstance(m, torch.nn.Conv2d))
+
+
 def test_value_statistics_move_without_changing_q():
     """PopArt: new running statistics, the head rescaled, every Q the same."""
     torch.manual_seed(0)

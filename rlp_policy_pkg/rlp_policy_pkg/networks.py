@@ -489,6 +489,10 @@ class Agent(nn.Module):
         # |Q| <= 1 can follow SPR returns of tens; update_value_stats keeps Q itself unchanged.
         self.register_buffer('value_mean', torch.zeros(()))
         self.register_buffer('value_std', torch.ones(()))
+        # Convolution weights channels_last, oneDNN's own layout: activations are not reordered
+        # to and from it at every layer. The same numbers; a keypoint-encoder training
+        # minibatch 1.2-1.3x faster on the CPU, the paper's encoder unchanged (bench/).
+        self.cnn.to(memory_format=torch.channels_last)
 
     def set_precision(self, precision):
         """'fp32' or 'bf16' (or 'auto') for the encoder and the cores' input projections."""
