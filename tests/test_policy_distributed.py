@@ -10,6 +10,25 @@ from rlp_policy_pkg.config import Config
 BETA = 0.05
 
 
+def test_the_parameter_vector_round_trips_channels_last_weights_in_their_layout():
+    import pytest
+    from rlp_policy_pkg.distributed import parameters_to_vector, vector_to_parameters
+    from rlp_policy_pkg.networks import Agent
+    torch.manual_seed(0)
+    params = list(Agent(Config(encoder='keypoints', laser_crop=24, hidden=8)).parameters())
+    conv = next(p for p in params if p.dim() == 4 and p.shape[-1] > 1)
+    assert conv.is_contiguous(memory_format=torch.channels_last) and not conv.is_contiguous()
+    before = [p.detach().clone() for p in params]
+    vec = parameters_to_vector(params)
+    assert vec.numel() == sum(p.numel() for p in params)
+    assert torch.equal(vec[:params[0].numel()], params[0].detach().contiguous().view(-1))  # logical order
+    vector_to_parameters(vec * 2, params)
+    assert all(torch.equal(p, 2 * b) for p, b in zip(params, before))
+    assert conv.is_contiguous(memory_format=torch.channels_last)                  # layout kept
+    with pytest.raises(ValueError, match='numbers for'):
+        vector_to_parameters(torch.cat([vec, vec[:1]]), params)
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
@@ -19,9 +38,8 @@ def free_port():
 def worker(rank, port, out_dir):
     os.environ['GLOO_SOCKET_IFNAME'] = 'lo'
     torch.set_num_threads(1)
-    from torch.nn.utils import parameters_to_vector as flat
-
     from rlp_policy_pkg.distributed import Comm
+    from rlp_policy_pkg.distributed import parameters_to_vector as flat
     from rlp_policy_pkg.toy_env import ToyVectorEnv
     from rlp_policy_pkg.trainer import Trainer
 

@@ -97,6 +97,32 @@ def test_tau_step_blank_observation_ignores_position_and_sets_tau():
     assert red_pixels(obs).all() and (reward != 0).all()
 
 
+def test_sdc_gain_sets_the_curriculum_factor_of_r_p():
+    """sdc_gain (ours; eq. 24's 20 by default) is the factor's gain: 1 - exp(-G tau)."""
+    from rlp_perception_pkg.reward import RewardParams
+    logits = np.array([-1.0, 0.0, 2.0])
+    actions = np.zeros((3, 4), np.float32)
+    actions[:, 3] = logits
+    tau = sigmoid(logits)
+    for gain in (20.0, 3.0):
+        env = SPRVectorEnv(3, patterns=['circle'], tau_mode='policy', seed=5, sdc_gain=gain)
+        env.reset(options={'seeds': [7, 7, 7]})
+        env.step(actions)
+        np.testing.assert_allclose(env.reward_fn.rp_scale, 1 - np.exp(-gain * tau), rtol=1e-6)
+        np.testing.assert_allclose(env.reward_fn.rp_scale, sdc_scale(tau, RewardParams(sdc_gain=gain)))
+        env.close()
+    assert 1 - np.exp(-3.0 * tau[0]) < 0.6 < sdc_scale(tau[0])   # tau 0.27: 0.56 against 0.995
+    # the trainer's env takes the gain from the run's config
+    from rlp_policy_pkg.config import Config
+    from rlp_policy_pkg.curricula import Curriculum
+    from rlp_policy_pkg.trainer import make_env
+    env = make_env('spr', Config(sdc_gain=3.0), 2, Curriculum('sdc', 100))
+    assert env.reward_fn.params.sdc_gain == 3.0
+    env.close()
+    with pytest.raises(ValueError, match='sdc_gain'):
+        Config(sdc_gain=0.0).validate()
+
+
 def test_sdc_episode_end_returns_the_next_tau_step():
     env = SPRVectorEnv(2, tau_mode='policy', max_steps=4, seed=1)
     env.reset()

@@ -274,17 +274,18 @@ def test_hyperparameter_flags_reach_the_config(tmp_path):
     assert (params.w_p, params.w_c, params.w_m) == (1.0, 0.0, 0.0)
 
 
-def test_resume_may_anneal_the_rates_c2_and_target_kl_but_not_add_an_encoder_group(tmp_path, capsys):
+def test_resume_may_anneal_the_rates_c2_target_kl_and_sdc_gain_but_not_add_an_encoder_group(tmp_path, capsys):
     out = str(tmp_path / 'run')
     assert main(TOY + ['--out', out, '--frames', '96', '--actor-lr', '3e-4', '--encoder-lr', '5e-5']) == 0
     before = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
     assert main(TOY + ['--out', out, '--frames', '192', '--resume', '--actor-lr', '1e-5',
                        '--encoder-lr', '2e-6', '--critic-lr', '3e-4', '--c2', '0',
-                       '--target-kl', '0.05']) == 0
+                       '--target-kl', '0.05', '--sdc-gain', '3']) == 0
     ckpt = checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')
     cfg = ckpt['config']
     assert (cfg.actor_lr, cfg.encoder_lr, cfg.critic_lr, cfg.c2) == (1e-5, 2e-6, 3e-4, 0.0)
-    assert cfg.target_kl == 0.05
+    assert (cfg.target_kl, cfg.sdc_gain) == (0.05, 3.0)
+    assert before['config'].sdc_gain == 20.0
     assert [g['lr'] for g in ckpt['optim_actor']['param_groups']] == [2e-6, 1e-5]
     assert [g['lr'] for g in ckpt['optim_critic']['param_groups']] == [3e-4]
     assert ckpt['counters']['iteration'] == 2

@@ -40,6 +40,9 @@ class Config:
 
     reward: str = 'pr_cb_ms'      # the SPR reward's terms (eq. 22); 'pr_cb' or 'pr' for the
                                    # ablation of Fig. 16 (rlp_perception_pkg.reward.REWARD_TERMS)
+    sdc_gain: float = 20.0         # SDC's r_p factor 1 - exp(-sdc_gain tau) (eq. 24: 20, under
+                                   # which any tau above ~0.2 earns nearly all of r_p); ours to
+                                   # lower: a smaller gain pays more for harder scenes
 
     # --- PPO, eqs. 7-10 ---
     total_frames: int = 10_000_000  # T
@@ -137,6 +140,8 @@ class Config:
             raise ValueError(f'noise_correlation must be in [0, 1), got {self.noise_correlation!r}')
         if not 0.0 <= self.gae_lambda <= 1.0:
             raise ValueError(f'gae_lambda must be in [0, 1], got {self.gae_lambda!r}')
+        if not self.sdc_gain > 0:
+            raise ValueError(f'sdc_gain must be > 0, got {self.sdc_gain!r}')
         if self.reward not in REWARDS:
             raise ValueError(f'reward must be one of {REWARDS}, got {self.reward!r}')
         if self.critic not in ('q', 'v'):
@@ -183,7 +188,7 @@ LEGACY = {'precision': 'fp32', 'value_norm': False, 'baseline': 'taken_action', 
           'aux_coef': 0.0, 'tau_init': 0.5, 'input_norm': False,
           'critic_trains_encoder': False, 'encoder_lr': None, 'noise_correlation': 0.0,
           'dpg_coef': 0.0, 'critic_next_pixel': False, 'laser_crop': 0,
-          'target_kl': 0.0}
+          'target_kl': 0.0, 'sdc_gain': 20.0}
 
 
 RECIPES = {

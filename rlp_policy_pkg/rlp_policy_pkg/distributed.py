@@ -21,7 +21,23 @@ import time
 
 import torch
 import torch.distributed as dist
-from torch.nn.utils import parameters_to_vector, vector_to_parameters
+
+
+def parameters_to_vector(params):
+    """The parameters as one flat vector, each in its logical (shape) order whatever its memory
+    layout (torch's own version refuses the channels_last convolution weights Agent keeps)."""
+    return torch.cat([p.detach().reshape(-1) for p in params])
+
+
+@torch.no_grad()
+def vector_to_parameters(vec, params):
+    """The inverse: copies `vec` into the parameters in place, keeping their layouts."""
+    offset = 0
+    for p in params:
+        p.copy_(vec[offset:offset + p.numel()].view_as(p))
+        offset += p.numel()
+    if offset != vec.numel():
+        raise ValueError(f'a vector of {vec.numel()} numbers for {offset} parameters')
 
 
 class Comm:
@@ -68,10 +84,10 @@ class Comm:
             return
         params = list(module.parameters())
         with torch.no_grad():
-            root = parameters_to_vector(params).detach().clone()
+            root = parameters_to_vector(params)          # a new tensor (torch.cat)
             dist.broadcast(root, src=0)
             if not self.is_root:
-                own = parameters_to_vector(params).detach()
+                own = parameters_to_vector(params)
                 vector_to_parameters(beta * own + (1.0 - beta) * root, params)
             for buffer in module.buffers():          # e.g. the value statistics: the root's, exactly
                 if buffer.is_floating_point():

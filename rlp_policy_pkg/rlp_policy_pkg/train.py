@@ -39,7 +39,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'aux_coef': 'aux_coef',
+             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'sdc_gain': 'sdc_gain', 'aux_coef': 'aux_coef',
              'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
@@ -50,7 +50,7 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates,
 # c2 and target_kl anneal a run: its critic and Adam's moments carry on, only the steps change.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
-                     'encoder_lr', 'c2', 'target_kl')
+                     'encoder_lr', 'c2', 'target_kl', 'sdc_gain')
 # What shapes the actor: --init takes these from its checkpoint.
 ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden', 'laser_crop')
 
@@ -80,6 +80,9 @@ def build_parser():
                    help='critic targets in running-statistics units (PopArt; default off)')
     p.add_argument('--reward', choices=REWARDS,
                    help="the SPR reward's terms: pr_cb_ms (paper, default), pr_cb or pr (Fig. 16)")
+    p.add_argument('--sdc-gain', type=float, metavar='G',
+                   help="SDC's reward factor 1 - exp(-G tau) (eq. 24: 20, the default); a "
+                        "smaller G pays more for harder scenes (ours; may change at a resume)")
     p.add_argument('--aux-coef', type=float,
                    help='weight of the auxiliary loss on where the laser and the next pattern '
                         'pixel are (ours; default 0)')

@@ -25,7 +25,7 @@ from . import checkpoint as ckpt_io
 from . import ppo
 from .config import Config
 from .curricula import Curriculum
-from .distributed import Comm
+from .distributed import Comm, parameters_to_vector, vector_to_parameters
 from .networks import Agent
 from .rollout import RolloutCollector
 from .run_log import summary_line
@@ -41,7 +41,7 @@ def make_env(kind, cfg, num_envs, curriculum, patterns=None):
         from .toy_env import ToyVectorEnv
         return ToyVectorEnv(num_envs, **kwargs)
     from .vector_env import SPRVectorEnv
-    return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward,
+    return SPRVectorEnv(num_envs, renderer='fast', reward=cfg.reward, sdc_gain=cfg.sdc_gain,
                         next_pixel=cfg.aux_coef > 0 or cfg.critic_next_pixel, **kwargs)
 
 
@@ -159,7 +159,7 @@ class Trainer:
         """Everything to resume; gathered from all workers. -> payload on the root, None elsewhere."""
         rng = self._start_rng if at_iteration_start else ckpt_io.rng_state()
         params = (None if self.comm.is_root else
-                  torch.nn.utils.parameters_to_vector(self.agent.parameters()).detach().cpu())
+                  parameters_to_vector(self.agent.parameters()).cpu())
         workers = self.comm.gather_object({'rng': rng, 'params': params})
         if not self.comm.is_root:
             return None
@@ -216,7 +216,7 @@ class Trainer:
         self.episodes, self.wall_time = int(c['episodes']), float(c['wall_time'])
         mine = ckpt['workers'][self.comm.rank]
         if mine['params'] is not None:
-            torch.nn.utils.vector_to_parameters(mine['params'].to(self.device), list(self.agent.parameters()))
+            vector_to_parameters(mine['params'].to(self.device), list(self.agent.parameters()))
         ckpt_io.set_rng_state(mine['rng'])
         self.restart_pending = True
 

@@ -17,8 +17,8 @@ curriculum such as LIC) and the reward has no SDC factor.
 tau_mode='policy' (SDC): every episode begins with one tau step. Its observation is all
 zeros (info['tau_step'] True); the next action's position part is ignored and
 tau = sigmoid(a[3]) draws the episode's scene and sets the reward's SDC factor
-r_p * (1 - exp(-20 tau)). The tau step returns reward 0 and is neither terminated nor
-truncated; its observation is the first real frame of the episode.
+r_p * (1 - exp(-sdc_gain tau)) (eq. 24: sdc_gain = 20). The tau step returns reward 0 and is
+neither terminated nor truncated; its observation is the first real frame of the episode.
 Autoreset happens in the same step (as Gymnasium's SAME_STEP mode): when an episode ends,
 the returned observation already starts the next one; info['final_obs'] and
 info['final_state'] hold the last ones of the ended episode (rows marked by '_final_obs'),
@@ -86,7 +86,7 @@ class SPRVectorEnv:
 
     def __init__(self, num_envs, *, patterns=LEARNED, tau=0.0, tau_mode='fixed', seed=0,
                  renderer='fast', max_steps=EPISODE_FRAMES, autoreset=True, reward='pr_cb_ms',
-                 next_pixel=False):
+                 next_pixel=False, sdc_gain=20.0):
         if tau_mode not in TAU_MODES:
             raise ValueError(f'tau_mode must be one of {TAU_MODES}, got {tau_mode!r}')
         self.num_envs = n = int(num_envs)
@@ -105,7 +105,7 @@ class SPRVectorEnv:
 
         self.world = BatchedWorld(n, IMAGE_SIZE, IMAGE_SIZE, renderer)
         self.prr = BatchPRR(n, IMAGE_SIZE, IMAGE_SIZE)
-        self.reward_fn = SPRReward(n, reward_params(reward, max_steps=self.max_steps))
+        self.reward_fn = SPRReward(n, reward_params(reward, max_steps=self.max_steps, sdc_gain=sdc_gain))
         self._seed(seed)
         # per-env episode state
         self.xd = np.zeros((n, 3))                       # x^d in rlp_base
