@@ -490,8 +490,8 @@ class Agent(nn.Module):
         self.register_buffer('value_mean', torch.zeros(()))
         self.register_buffer('value_std', torch.ones(()))
         # Convolution weights channels_last, oneDNN's own layout: activations are not reordered
-        # to and from it at every layer. The same numbers; a keypoint-encoder training
-        # minibatch 1.2-1.3x faster on the CPU, the paper's encoder unchanged (bench/).
+        # to and from it at every layer. The same numbers; a training minibatch 1.15x (keypoints
+        # and window) to 1.2x (the paper's encoder) faster on 2 CPU cores (bench/encoder_layout.py).
         self.cnn.to(memory_format=torch.channels_last)
 
     def set_precision(self, precision):
