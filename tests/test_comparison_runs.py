@@ -1,14 +1,14 @@
-"""results/comparison/run_all.sh: the nine runs of the paper's comparisons, each resumable."""
+"""results/comparison/run_all.sh: the nine runs of the paper's comparisons and one of ours, each resumable."""
 import fcntl
 import os
 import subprocess
 
 from conftest import REPO
 
-# A recipe the script's nine flag sets all accept, on the toy env: seconds a run.
+# A recipe the script's ten flag sets all accept, on the toy env: seconds a run.
 TOY_RECIPE = ('--env toy --rollout-frames 96 --envs-per-worker 4 --seq-len 8 '
               '--minibatch-frames 32 --epochs 2 --max-steps 16 --hidden 8')
-RUNS = ('sdc', 'ere', 'lic', 'eie', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr')
+RUNS = ('sdc', 'ere', 'lic', 'eie', 'sdc_gain3', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr')
 
 
 def run_all(out, frames, *names):
@@ -19,14 +19,15 @@ def run_all(out, frames, *names):
     return [line for line in proc.stdout.splitlines() if line.startswith('cmp_')]
 
 
-def test_run_all_makes_the_nine_runs_once_each_and_resumes_a_stopped_one(tmp_path):
-    # another instance holds cmp_sdc: this one makes the other eight
+def test_run_all_makes_the_ten_runs_once_each_and_resumes_a_stopped_one(tmp_path):
+    # another instance holds cmp_sdc: this one makes the other nine
     with open(tmp_path / 'cmp_sdc.lock', 'w') as held:
         fcntl.flock(held, fcntl.LOCK_EX)
         lines = run_all(tmp_path, 96)
     assert lines[0] == 'cmp_sdc: another instance is making it'
-    assert len(lines) == 9 and all('python -m rlp_policy_pkg.train' in ln for ln in lines[1:])
+    assert len(lines) == len(RUNS) and all('python -m rlp_policy_pkg.train' in ln for ln in lines[1:])
     assert '--network lstm3' in lines[RUNS.index('lstm3')]
+    assert '--sdc-gain 3' in lines[RUNS.index('sdc_gain3')]
     assert '--reward pr ' in lines[RUNS.index('pr')] + ' '
     for name in RUNS[1:]:
         assert (tmp_path / f'cmp_{name}' / 'policy.pt').is_file(), name

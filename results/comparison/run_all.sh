@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The nine runs of the paper's comparisons (issue 15), one after another, each resumable:
+# The nine runs of the paper's comparisons (issue 15), and one of ours (sdc_gain3), one after another, each resumable:
 # a run that has a checkpoint continues from it, a finished one (policy.pt) is skipped.
 #
 #   bash results/comparison/run_all.sh            # all nine, in the background is wise:
@@ -52,6 +52,9 @@ run sdc --curriculum sdc
 run ere --curriculum ere
 run lic --curriculum lic
 run eie --curriculum eie
+# Ours, beside the paper's four: SDC whose r_p factor pays for harder scenes (1 - exp(-3 tau),
+# not eq. 24's 1 - exp(-20 tau), under which the paper's SDC lowers its tau)
+run sdc_gain3 --curriculum sdc --sdc-gain 3
 # Networks under SDC (Fig. 15); lstm is cmp_sdc
 run fc --curriculum sdc --network fc
 run lstm2 --curriculum sdc --network lstm2
