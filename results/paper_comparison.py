@@ -5,7 +5,10 @@
         --out results/comparison/curricula
 
 Each run's actor (RUN/policy.pt, else RUN/checkpoint.pt) is evaluated with the evaluation CLI at
-tau = 1 (50 seeded episodes per pattern by default; mean actions), into OUT/eval/. OUT/comparison.md
+tau = 1 (50 seeded episodes per pattern by default; mean actions), into OUT/eval_runs/NAME/, once:
+a run is evaluated again only when its actor file changes (a finished run's policy.pt after an
+unfinished run's checkpoint), so runs can be added as they finish. OUT/eval/ holds their merged
+tables (the evaluation CLI's layout). OUT/comparison.md
 then holds the paper's layout: Table 8 (remaining ratio, learned patterns) and Table 7
 (Hausdorff, unlearned) with the paper's rows beside ours where the paper prints them, Tables 6
 and 9 with ours only (our copy of the paper has no numbers for them), and OUT/curves.png the
@@ -14,6 +17,7 @@ remaining ratio against frames).
 """
 import argparse
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -22,6 +26,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from rlp_policy_pkg.evaluation_stats import merge_summary, stats_from_summary  # noqa: E402
+from rlp_policy_pkg.evaluation_tables import write_tables  # noqa: E402
 
 # Table 8 of the paper: remaining ratio per learned pattern (a)-(o), then the average; tau = 1.
 # 'baseline' is EIE evaluated in its own fixed scene (the paper's upper bound).
@@ -61,12 +68,43 @@ def actor_path(run):
     raise SystemExit(f'paper_comparison: {run} has no policy.pt or checkpoint.pt')
 
 
-def evaluate(runs, out, episodes, seed):
-    cmd = [sys.executable, '-m', 'rlp_policy_pkg.evaluate',
-           '--policy', *[actor_path(r) for r in runs.values()], '--name', *runs,
-           '--patterns', 'all', '--episodes', str(episodes), '--tau', '1', '--seed', str(seed),
-           '--out', out]
+def evaluate(name, run, out, args):
+    """RUN's actor at tau = 1 into OUT/eval_runs/NAME/ unless that holds this actor's evaluation
+    (the actor's path, size and mtime, and the evaluation's settings, in source.json)."""
+    actor = actor_path(run)
+    st = os.stat(actor)
+    source = {'actor': os.path.abspath(actor), 'size': st.st_size, 'mtime_ns': st.st_mtime_ns,
+              'episodes': args.episodes, 'seed': args.seed, 'patterns': args.patterns}
+    where = os.path.join(out, 'eval_runs', name)
+    stamp = os.path.join(where, 'source.json')
+    if os.path.isfile(stamp):
+        with open(stamp) as f:
+            if json.load(f) == source:
+                print(f'{name}: evaluated before ({actor})')
+                return where
+    if args.skip_eval:
+        raise SystemExit(f'paper_comparison: {name} has no evaluation of {actor} (drop --skip-eval)')
+    os.makedirs(where, exist_ok=True)
+    cmd = [sys.executable, '-m', 'rlp_policy_pkg.evaluate', '--policy', actor, '--name', name,
+           '--patterns', args.patterns, '--episodes', str(args.episodes), '--tau', '1',
+           '--seed', str(args.seed), '--num-envs', str(args.num_envs), '--out', where]
     subprocess.run(cmd, check=True)
+    with open(stamp, 'w') as f:
+        json.dump(source, f, indent=2)
+    return where
+
+
+def merged_tables(names_dirs, eval_dir):
+    """The runs' eval_summary.json merged into eval_dir/ and its tables written there."""
+    os.makedirs(eval_dir, exist_ok=True)
+    summary = os.path.join(eval_dir, 'eval_summary.json')
+    if os.path.exists(summary):
+        os.remove(summary)                # only the runs of this group, as evaluated now
+    merged = {}
+    for name, where in names_dirs.items():
+        with open(os.path.join(where, 'eval_summary.json')) as f:
+            merged = merge_summary(summary, {name: json.load(f)[name]})
+    write_tables(stats_from_summary(merged), eval_dir)
 
 
 def read_table(path):
@@ -76,7 +114,10 @@ def read_table(path):
 
 
 def markdown_table(stem, title, paper, eval_dir):
-    header, rows = read_table(os.path.join(eval_dir, f'{stem}_tau1.0.csv'))
+    path = os.path.join(eval_dir, f'{stem}_tau1.0.csv')
+    if not os.path.exists(path):          # e.g. --patterns without an unlearned one
+        return []
+    header, rows = read_table(path)
     lines = [f'### {title}', '', '| ' + ' | '.join(header) + ' |',
              '| ' + ' | '.join(['---'] * len(header)) + ' |']
     for row in rows:
@@ -85,10 +126,29 @@ def markdown_table(stem, title, paper, eval_dir):
     names = {r[0] for r in rows}
     for name, values in (paper or {}).items():
         if name in names or name == 'baseline':
-            values = values + [float('nan')] * (len(header) - 1 - len(values))
             label = 'paper: EIE, its own fixed scene' if name == 'baseline' else f'paper: {name}'
-            lines.append('| ' + ' | '.join([label] + [_cell(v, stem) for v in values]) + ' |')
+            cells = [_cell(v, stem) for v in paper_row(values, header[1:])]
+            lines.append('| ' + ' | '.join([label] + cells) + ' |')
     return lines + ['']
+
+
+def paper_row(values, columns):
+    """The paper's numbers under our columns: '(c) ...' takes the paper's (c), 'mean' its
+    average where it prints one (a 16th number) and our columns are all 15 of its patterns;
+    anything else is nan."""
+    letters = [c[1] if c.startswith('(') and c[2:3] == ')' else None for c in columns]
+    patterns = [x for x in letters if x is not None]
+    whole = len(values) == 16 and sorted(patterns) == list('abcdefghijklmno')
+    row = []
+    for column, letter in zip(columns, letters):
+        k = ord(letter) - ord('a') if letter else -1
+        if 0 <= k < min(len(values), 15):
+            row.append(values[k])
+        elif column == 'mean' and whole:
+            row.append(values[15])
+        else:
+            row.append(float('nan'))
+    return row
 
 
 def _cell(v, stem):
@@ -133,14 +193,15 @@ def main():
     p.add_argument('--run', action='append', required=True, metavar='NAME=DIR')
     p.add_argument('--episodes', type=int, default=50, help='episodes per pattern (default 50)')
     p.add_argument('--seed', type=int, default=0, help='base of the evaluation scene seeds')
+    p.add_argument('--patterns', default='all', help="the evaluation CLI's --patterns (default all)")
+    p.add_argument('--num-envs', type=int, default=50, help='episodes run in parallel (default 50)')
     p.add_argument('--out', required=True)
-    p.add_argument('--skip-eval', action='store_true', help='reuse OUT/eval/')
+    p.add_argument('--skip-eval', action='store_true',
+                   help='evaluate nothing: every run must have its evaluation in OUT/eval_runs/')
     args = p.parse_args()
     runs = dict(r.split('=', 1) for r in args.run)
     eval_dir = os.path.join(args.out, 'eval')
-    os.makedirs(eval_dir, exist_ok=True)
-    if not args.skip_eval:
-        evaluate(runs, eval_dir, args.episodes, args.seed)
+    merged_tables({name: evaluate(name, run, args.out, args) for name, run in runs.items()}, eval_dir)
     curves(runs, os.path.join(args.out, 'curves.png'))
     lines = [f'# The {args.group} comparison', '',
              'Runs: ' + ', '.join(f'{n} (`{d}`)' for n, d in runs.items()) + '.',

@@ -1,0 +1,77 @@
+"""results/paper_comparison.py: a group of runs evaluated once each, tables beside the paper's."""
+import csv
+import os
+import subprocess
+import sys
+
+import torch
+
+from conftest import REPO
+from rlp_policy_pkg import checkpoint
+from rlp_policy_pkg.config import Config
+from rlp_policy_pkg.networks import Agent
+
+SCRIPT = REPO / 'results' / 'paper_comparison.py'
+
+
+def fake_run(path, seed):
+    """A run folder: a small actor as policy.pt and a progress.csv of three iterations."""
+    path.mkdir()
+    torch.manual_seed(seed)
+    cfg = Config(hidden=8)
+    checkpoint.save(path / 'policy.pt', {'format': checkpoint.FORMAT, 'version': checkpoint.VERSION,
+                                         'kind': 'policy', 'config': cfg.to_dict(),
+                                         'model': Agent(cfg).state_dict(), 'counters': {}})
+    with open(path / 'progress.csv', 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['iteration', 'frames', 'episode_reward', 'episode_length', 'remaining_gt'])
+        for i in range(3):
+            w.writerow([i + 1, 4096 * (i + 1), 10.0 + i, 100, 0.9 - 0.1 * i])
+
+
+def compare(tmp_path, *runs):
+    cmd = [sys.executable, str(SCRIPT), '--group', 'curricula', '--patterns', 'circle,diamond',
+           '--episodes', '1', '--num-envs', '1', '--out', str(tmp_path / 'out')]
+    for name in runs:
+        cmd += ['--run', f'{name}={tmp_path / name}']
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def test_runs_are_evaluated_once_each_and_the_tables_sit_beside_the_papers(tmp_path):
+    fake_run(tmp_path / 'sdc', 0)
+    fake_run(tmp_path / 'ere', 1)
+    out = compare(tmp_path, 'sdc')
+    assert 'evaluated before' not in out
+    out = compare(tmp_path, 'sdc', 'ere')                  # a run added later: only it is evaluated
+    assert 'sdc: evaluated before' in out and 'ere: evaluated before' not in out
+    md = (tmp_path / 'out' / 'comparison.md').read_text()
+    table8 = md.split('### Table 8')[1].split('###')[0]
+    lines = [line for line in table8.splitlines() if line.startswith('| ')]
+    assert lines[0] == '| policy | (a) circle | (d) diamond | mean |'
+    rows = {line.split(' | ')[0][2:]: line.split(' | ')[1:] for line in lines[2:]}
+    assert list(rows) == ['ere', 'sdc', 'paper: EIE, its own fixed scene', 'paper: ere', 'paper: sdc']
+    # the paper's (a) and (d) under ours; its 15-pattern average is not a mean over these two
+    assert rows['paper: sdc'] == ['0.1509', '0.1577', '— |']
+    assert (tmp_path / 'out' / 'curves.png').stat().st_size > 0
+    for name in ('sdc', 'ere'):
+        assert (tmp_path / 'out' / 'eval_runs' / name / 'eval_episodes.csv').is_file()
+    # a changed actor (a run that finished after an earlier evaluation) is evaluated again
+    actor = tmp_path / 'sdc' / 'policy.pt'
+    os.utime(actor, ns=(actor.stat().st_atime_ns, actor.stat().st_mtime_ns + 10**9))
+    out = compare(tmp_path, 'sdc', 'ere')
+    assert 'ere: evaluated before' in out and 'sdc: evaluated before' not in out
+
+
+def test_the_papers_average_stands_only_under_a_mean_over_all_its_fifteen_patterns():
+    sys.path.insert(0, str(REPO / 'results'))
+    try:
+        from paper_comparison import PAPER_TABLE7, PAPER_TABLE8, paper_row
+    finally:
+        sys.path.pop(0)
+    columns = [f'({c}) p{c}' for c in 'abcdefghijklmno'] + ['mean']
+    assert paper_row(PAPER_TABLE8['sdc'], columns) == PAPER_TABLE8['sdc']
+    assert paper_row(PAPER_TABLE8['sdc'], ['(o) modified_rose2', 'mean'])[0] == 0.1648
+    assert str(paper_row(PAPER_TABLE8['sdc'], ['(o) modified_rose2', 'mean'])[1]) == 'nan'
+    assert paper_row(PAPER_TABLE7['ere'], ['(b) x', '(e) y', 'mean'])[:2] == [float('inf'), 13.03]
