@@ -6,8 +6,8 @@
 
 Each run's actor (RUN/policy.pt, else RUN/checkpoint.pt) is evaluated with the evaluation CLI at
 tau = 1 (50 seeded episodes per pattern by default; mean actions), into OUT/eval_runs/NAME/, once:
-a run is evaluated again only when its actor file changes (a finished run's policy.pt after an
-unfinished run's checkpoint), so runs can be added as they finish. OUT/eval/ holds their merged
+a run is evaluated again only when its actor file's contents change (a finished run's policy.pt
+after an unfinished run's checkpoint), so runs can be added as they finish. OUT/eval/ holds their merged
 tables (the evaluation CLI's layout). OUT/comparison.md
 then holds the paper's layout: Table 8 (remaining ratio, learned patterns) and Table 7
 (Hausdorff, unlearned) with the paper's rows beside ours where the paper prints them, Tables 6
@@ -17,6 +17,7 @@ remaining ratio against frames).
 """
 import argparse
 import csv
+import hashlib
 import json
 import os
 import subprocess
@@ -70,11 +71,12 @@ def actor_path(run):
 
 def evaluate(name, run, out, args):
     """RUN's actor at tau = 1 into OUT/eval_runs/NAME/ unless that holds this actor's evaluation
-    (the actor's path, size and mtime, and the evaluation's settings, in source.json)."""
+    (the actor's path and SHA-256, and the evaluation's settings, in source.json)."""
     actor = actor_path(run)
-    st = os.stat(actor)
-    source = {'actor': os.path.abspath(actor), 'size': st.st_size, 'mtime_ns': st.st_mtime_ns,
-              'episodes': args.episodes, 'seed': args.seed, 'patterns': args.patterns}
+    with open(actor, 'rb') as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    source = {'actor': actor, 'sha256': digest, 'episodes': args.episodes, 'seed': args.seed,
+              'patterns': args.patterns}
     where = os.path.join(out, 'eval_runs', name)
     stamp = os.path.join(where, 'source.json')
     if os.path.isfile(stamp):

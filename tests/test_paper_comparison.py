@@ -1,6 +1,7 @@
 """results/paper_comparison.py: a group of runs evaluated once each, tables beside the paper's."""
 import csv
 import os
+import shutil
 import subprocess
 import sys
 
@@ -57,9 +58,13 @@ def test_runs_are_evaluated_once_each_and_the_tables_sit_beside_the_papers(tmp_p
     assert (tmp_path / 'out' / 'curves.png').stat().st_size > 0
     for name in ('sdc', 'ere'):
         assert (tmp_path / 'out' / 'eval_runs' / name / 'eval_episodes.csv').is_file()
-    # a changed actor (a run that finished after an earlier evaluation) is evaluated again
+    # a changed actor (a run that finished after an earlier evaluation) is evaluated again;
+    # a copied one (a fresh clone: new file times, the same bytes) is not
     actor = tmp_path / 'sdc' / 'policy.pt'
     os.utime(actor, ns=(actor.stat().st_atime_ns, actor.stat().st_mtime_ns + 10**9))
+    assert 'sdc: evaluated before' in compare(tmp_path, 'sdc', 'ere')
+    shutil.rmtree(tmp_path / 'sdc')
+    fake_run(tmp_path / 'sdc', 2)
     out = compare(tmp_path, 'sdc', 'ere')
     assert 'ere: evaluated before' in out and 'sdc: evaluated before' not in out
 
