@@ -13,6 +13,7 @@ import argparse
 import csv
 import glob
 import json
+import math
 import os
 import subprocess
 import sys
@@ -72,10 +73,18 @@ def update_run(run, episodes, seed):
     return rows
 
 
-def training_curve(run):
+def training_curve(run, window=10):
+    """progress.csv's remaining ratio, a mean over `window` iterations. Iterations right after a
+    restart (column restarted, 1: the episodes a checkpoint cut short, ended early) and those
+    without an ended episode are left out."""
     with open(os.path.join(run, 'progress.csv'), newline='') as f:
-        rows = list(csv.DictReader(f))
-    return [int(r['frames']) for r in rows], [float(r['remaining_gt']) for r in rows]
+        rows = [r for r in csv.DictReader(f) if float(r.get('restarted') or 0) == 0
+                and not math.isnan(float(r['remaining_gt']))]
+    frames = [int(r['frames']) for r in rows]
+    remaining = [float(r['remaining_gt']) for r in rows]
+    mean = [sum(remaining[max(0, i - window + 1):i + 1]) / len(remaining[max(0, i - window + 1):i + 1])
+            for i in range(len(remaining))]
+    return frames, mean
 
 
 def main():
@@ -92,7 +101,7 @@ def main():
         label = os.path.basename(os.path.normpath(run))
         color = f'C{k}'
         frames, remaining = training_curve(run)
-        ax.plot(frames, remaining, color=color, alpha=0.35, linewidth=1, label=f'{label}: training (its tau)')
+        ax.plot(frames, remaining, color=color, alpha=0.5, linewidth=1, label=f'{label}: training (its tau, mean of 10 iterations)')
         if args.plot_only:
             path = os.path.join(run, 'heldout.csv')
             with open(path, newline='') as f:

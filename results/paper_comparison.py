@@ -166,7 +166,9 @@ def curves(runs, path):
     fig, (ax_r, ax_l) = plt.subplots(1, 2, figsize=(11, 4))
     for name, run in runs.items():
         with open(os.path.join(run, 'progress.csv'), newline='') as f:
-            rows = list(csv.DictReader(f))
+            # an iteration right after a restart holds only the episodes a checkpoint cut short
+            rows = [r for r in csv.DictReader(f) if float(r.get('restarted') or 0) == 0
+                    and not np.isnan(float(r['remaining_gt']))]
         frames = np.array([int(r['frames']) for r in rows])
         per_frame = np.array([float(r['episode_reward']) / max(float(r['episode_length']), 1)
                               for r in rows])
@@ -184,9 +186,10 @@ def curves(runs, path):
 
 
 def _smooth(y, k=10):
-    if len(y) < k:
-        return y
-    return np.convolve(y, np.ones(k) / k, mode='same')
+    """The mean of each point and the k - 1 before it (no padding at the ends)."""
+    c = np.cumsum(np.insert(np.asarray(y, float), 0, 0.0))
+    n = np.minimum(np.arange(1, len(y) + 1), k)
+    return (c[1:] - c[np.arange(1, len(y) + 1) - n]) / n
 
 
 def main():
