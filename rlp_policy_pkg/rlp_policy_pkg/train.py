@@ -39,7 +39,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'rollout_frames': 'rollout_frames', 'minibatch_frames': 'minibatch_frames',
              'seq_len': 'seq_len', 'epochs': 'epochs', 'ckpt_every': 'ckpt_every',
              'max_steps': 'max_steps', 'precision': 'precision', 'value_norm': 'value_norm',
-             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'sdc_gain': 'sdc_gain', 'aux_coef': 'aux_coef',
+             'critic': 'critic', 'baseline': 'baseline', 'reward': 'reward', 'sdc_gain': 'sdc_gain',
+             'aux_coef': 'aux_coef',
              'q_target': 'q_target', 'actor_lr': 'actor_lr', 'critic_lr': 'critic_lr',
              'actor_frozen_frames': 'actor_frozen_frames', 'init_log_std': 'init_log_std', 'c2': 'c2',
              'gae_lambda': 'gae_lambda', 'tau_init': 'tau_init',
@@ -48,7 +49,8 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'dpg_coef': 'dpg_coef', 'critic_next_pixel': 'critic_next_pixel',
              'laser_crop': 'laser_crop', 'target_kl': 'target_kl'}
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates,
-# c2 and target_kl anneal a run: its critic and Adam's moments carry on, only the steps change.
+# c2 and target_kl anneal a run: its critic and Adam's moments carry on, only the steps change;
+# sdc_gain changes what SDC pays for its tau from then on.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
                      'encoder_lr', 'c2', 'target_kl', 'sdc_gain')
 # What shapes the actor: --init takes these from its checkpoint.
