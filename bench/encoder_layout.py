@@ -81,11 +81,12 @@ def main():
               f"plain {r['plain_s'] * 1e3:.0f} ms a minibatch of {r['frames_per_minibatch']} frames "
               f"({r['speedup']:.2f}x)")
     head = max((r for r in runs if r['network'] == 'keypoints_crop24'), key=lambda r: r['threads'])
+    paper = next(r for r in runs if r['network'] == 'paper' and r['threads'] == head['threads'])
     report('encoder_layout', {'runs': runs, 'cores': cores, 'load_average': os.getloadavg()},
            f"{head['speedup']:.2f}", 'x',
            f"channels_last over plain convolution weights, a training minibatch of the "
            f"from-scratch recipe's network, {head['threads']} threads, in the same run; the paper's "
-           f"network: {next(r['speedup'] for r in runs if r['network'] == 'paper' and r['threads'] == head['threads']):.2f}x")
+           f"network: {paper['speedup']:.2f}x")
 
 
 if __name__ == '__main__':

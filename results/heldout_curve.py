@@ -101,7 +101,8 @@ def main():
         label = os.path.basename(os.path.normpath(run))
         color = f'C{k}'
         frames, remaining = training_curve(run)
-        ax.plot(frames, remaining, color=color, alpha=0.5, linewidth=1, label=f'{label}: training (its tau, mean of 10 iterations)')
+        ax.plot(frames, remaining, color=color, alpha=0.5, linewidth=1,
+                label=f'{label}: training (its tau, mean of 10 iterations)')
         if args.plot_only:
             path = os.path.join(run, 'heldout.csv')
             with open(path, newline='') as f:
