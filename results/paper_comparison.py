@@ -7,9 +7,9 @@
 Each run's actor (RUN/policy.pt, else RUN/checkpoint.pt) is evaluated with the evaluation CLI at
 tau = 1 (50 seeded episodes per pattern by default; mean actions), into OUT/eval_runs/NAME/, once:
 a run is evaluated again only when its actor file's contents change (a finished run's policy.pt
-after an unfinished run's checkpoint), so runs can be added as they finish. OUT/eval/ holds their merged
-tables (the evaluation CLI's layout). OUT/comparison.md
-then holds the paper's layout: Table 8 (remaining ratio, learned patterns) and Table 7
+after an unfinished run's checkpoint), so runs can be added as they finish. OUT/eval/ holds
+their merged tables (the evaluation CLI's layout). OUT/comparison.md then holds the paper's
+layout: Table 8 (remaining ratio, learned patterns) and Table 7
 (Hausdorff, unlearned) with the paper's rows beside ours where the paper prints them, Tables 6
 and 9 with ours only (our copy of the paper has no numbers for them), and OUT/curves.png the
 training curves of the group (the analogues of Figs. 13, 15 and 16: reward per frame and
