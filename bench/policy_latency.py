@@ -75,7 +75,8 @@ def laser_search(stream, repeats):
     single = [torch.as_tensor(f) for f in stream]
     batch = torch.as_tensor(np.concatenate([stream[:, 0]] * 32))
     figures = {}
-    for label, calls in (('batch1', lambda fn, i: fn(single[i % 16])), ('batch512', lambda fn, i: fn(batch))):
+    cases = (('batch1', lambda fn, i: fn(single[i % 16])), ('batch512', lambda fn, i: fn(batch)))
+    for label, calls in cases:
         n = repeats if label == 'batch1' else max(repeats // 200, 5)
         times = {'numpy': [], 'torch': []}
         for i in range(n):

@@ -13,7 +13,6 @@ import argparse
 import csv
 import glob
 import json
-import math
 import os
 import subprocess
 import sys
@@ -23,6 +22,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
+from training_log import trailing_mean, training_rows  # noqa: E402
 
 COLUMNS = ('snapshot', 'frames', 'learned_remaining_gt', 'unlearned_remaining_gt',
            'learned_hausdorff', 'episodes_per_pattern')
@@ -74,17 +74,10 @@ def update_run(run, episodes, seed):
 
 
 def training_curve(run, window=10):
-    """progress.csv's remaining ratio, a mean over `window` iterations. Iterations right after a
-    restart (column restarted, 1: the episodes a checkpoint cut short, ended early) and those
-    without an ended episode are left out."""
-    with open(os.path.join(run, 'progress.csv'), newline='') as f:
-        rows = [r for r in csv.DictReader(f) if float(r.get('restarted') or 0) == 0
-                and not math.isnan(float(r['remaining_gt']))]
-    frames = [int(r['frames']) for r in rows]
+    """progress.csv's remaining ratio (training_log.training_rows), a mean over `window` iterations."""
+    rows = training_rows(run)
     remaining = [float(r['remaining_gt']) for r in rows]
-    mean = [sum(remaining[max(0, i - window + 1):i + 1]) / len(remaining[max(0, i - window + 1):i + 1])
-            for i in range(len(remaining))]
-    return frames, mean
+    return [int(r['frames']) for r in rows], trailing_mean(remaining, window)
 
 
 def main():

@@ -30,6 +30,7 @@ import numpy as np  # noqa: E402
 
 from rlp_policy_pkg.evaluation_stats import merge_summary, stats_from_summary  # noqa: E402
 from rlp_policy_pkg.evaluation_tables import write_tables  # noqa: E402
+from training_log import trailing_mean, training_rows  # noqa: E402
 
 # Table 8 of the paper: remaining ratio per learned pattern (a)-(o), then the average; tau = 1.
 # 'baseline' is EIE evaluated in its own fixed scene (the paper's upper bound).
@@ -165,16 +166,13 @@ def _cell(v, stem):
 def curves(runs, path):
     fig, (ax_r, ax_l) = plt.subplots(1, 2, figsize=(11, 4))
     for name, run in runs.items():
-        with open(os.path.join(run, 'progress.csv'), newline='') as f:
-            # an iteration right after a restart holds only the episodes a checkpoint cut short
-            rows = [r for r in csv.DictReader(f) if float(r.get('restarted') or 0) == 0
-                    and not np.isnan(float(r['remaining_gt']))]
+        rows = training_rows(run)
         frames = np.array([int(r['frames']) for r in rows])
         per_frame = np.array([float(r['episode_reward']) / max(float(r['episode_length']), 1)
                               for r in rows])
         remaining = np.array([float(r['remaining_gt']) for r in rows])
-        ax_r.plot(frames, _smooth(per_frame), label=name)
-        ax_l.plot(frames, _smooth(remaining), label=name)
+        ax_r.plot(frames, trailing_mean(per_frame), label=name)
+        ax_l.plot(frames, trailing_mean(remaining), label=name)
     ax_r.set_ylabel('training reward per frame (smoothed)')
     ax_l.set_ylabel('training remaining ratio (smoothed)')
     for ax in (ax_r, ax_l):
@@ -183,13 +181,6 @@ def curves(runs, path):
         ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-
-
-def _smooth(y, k=10):
-    """The mean of each point and the k - 1 before it (no padding at the ends)."""
-    c = np.cumsum(np.insert(np.asarray(y, float), 0, 0.0))
-    n = np.minimum(np.arange(1, len(y) + 1), k)
-    return (c[1:] - c[np.arange(1, len(y) + 1) - n]) / n
 
 
 def main():
