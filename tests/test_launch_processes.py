@@ -56,10 +56,11 @@ def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_p
     assert launch.wait(timeout=30) == 0
     wait_gone(children, timeout=10)
     output = launch.output
-    assert '[WARNING] [launch]: user interrupted with ctrl-c (SIGINT)' in output
-    assert "[INFO] [talker-1]: sending signal 'SIGINT' to process[talker-1]" in output
-    assert '[INFO] [talker-1]: process has finished cleanly' in output
-    assert '[INFO] [listener-2]: process has finished cleanly' in output
+    for line in ('[WARNING] [launch]: user interrupted with ctrl-c (SIGINT)',
+                 "[INFO] [talker-1]: sending signal 'SIGINT' to process[talker-1]",
+                 '[INFO] [talker-1]: process has finished cleanly',
+                 '[INFO] [listener-2]: process has finished cleanly'):
+        assert line in output, f'{line!r} missing from:\n{output}'
 
 
 def test_sigterm_to_launch_also_stops_every_process(ros2_process, chatter_env):
