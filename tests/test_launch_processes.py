@@ -5,13 +5,13 @@ that none is left, whatever the way the launch ended.
 """
 import pathlib
 import signal
-import statistics
 import time
 import uuid
 
 import pytest
 
 from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import String
 
 from rclpy_helpers import spin_until
@@ -43,9 +43,13 @@ def test_two_node_launch_runs_both_with_parameter_and_remapping(executor, ros2_p
     launch.wait_for_line(rf'^\[INFO\] \[launch.user\]: talker rate: 10.0 Hz on {topic}$')
     launch.wait_for_line(r'^\[INFO\] \[talker-1\]: process started with pid \[\d+\]$')
     launch.wait_for_line(r'^\[INFO\] \[listener-2\]: process started with pid \[\d+\]$')
-    # The talker publishes on the remapped topic at the rate given as a launch argument.
-    spin_until(executor, lambda: len(arrivals) >= 6, timeout=20)
-    assert statistics.median(b - a for a, b in zip(arrivals, arrivals[1:])) < 0.25
+    # The talker publishes on the remapped topic, with the rate given as a launch argument
+    # (its own default is 2.0 Hz, the launch file's 5.0).
+    spin_until(executor, lambda: len(arrivals) >= 3, timeout=20)
+    params = AsyncParameterClient(node, 'talker')
+    answer = params.get_parameters(['rate'])
+    spin_until(executor, answer.done, timeout=20)
+    assert answer.result().values[0].double_value == 10.0
     launch.wait_for_line(r'^\[talker-1\] \[INFO\] \[[\d.]+\] \[talker\]: Publishing: ')
     # emulate_tty: the listener writes to a terminal, so rcutils colours the line
     launch.wait_for_line(r'^\[listener-2\] (\x1b\[[\d;]*m)?\[INFO\] \[[\d.]+\] \[listener\]: '
