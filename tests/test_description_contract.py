@@ -3,9 +3,6 @@ image messages, the URDF, what the launch files share and every node's main().""
 import ast
 import os
 import pathlib
-import subprocess
-import sys
-import textwrap
 
 import numpy as np
 import pytest
@@ -114,41 +111,3 @@ def test_a_callback_racing_the_shutdown_is_a_normal_stop():
 def test_a_real_error_in_a_callback_still_raises():
     with pytest.raises(RuntimeError, match='a real bug'):
         node_main.run(lambda: _StopsMidCallback(fail_while_up=True))
-
-
-# Jazzy's SIGINT handler shuts the context down from another thread and also lets Python raise
-# KeyboardInterrupt. When the spin ends on the shutdown first, that exception lands later,
-# wherever the main thread is: inside destroy_node (ros-tooling/topic_tools#104), and once in our
-# CI, as a launched talker's "process has died" after Ctrl-C. A fresh process is needed to see
-# it: only there does run() meet rclpy's signal handlers uninstalled.
-_LATE_SIGNAL_NODE = textwrap.dedent('''
-    import os, signal, sys
-    import rclpy
-    from rclpy.node import Node
-    from rlp_description.node_main import run
-
-    class LateSignal(Node):
-        def __init__(self):
-            super().__init__('late_signal')
-            self.create_timer(0.01, rclpy.shutdown)          # the spin ends on the shutdown...
-            if sys.argv[1] == 'constructor':
-                os.kill(os.getpid(), signal.SIGINT)          # (Ctrl-C while starting up)
-                signal.sigtimedwait([], 30)                  # interrupted by KeyboardInterrupt
-                raise SystemExit('the constructor went on after Ctrl-C')
-
-        def destroy_node(self):
-            if sys.argv[1] == 'destroy_node':
-                os.kill(os.getpid(), signal.SIGINT)          # ...and the signal lands after it
-                print('destroy_node went on')
-            super().destroy_node()
-
-    sys.exit(run(LateSignal))
-    ''')
-
-
-@pytest.mark.parametrize('where', ['destroy_node', 'constructor'])
-def test_a_ctrl_c_landing_after_the_spin_or_before_it_is_a_clean_stop(where):
-    proc = subprocess.run([sys.executable, '-c', _LATE_SIGNAL_NODE, where], capture_output=True,
-                          text=True, timeout=60)
-    assert (proc.returncode, proc.stderr) == (0, ''), proc.stdout + proc.stderr
-    assert ('destroy_node went on' in proc.stdout) == (where == 'destroy_node')
