@@ -3,6 +3,9 @@ image messages, the URDF, what the launch files share and every node's main().""
 import ast
 import os
 import pathlib
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -111,3 +114,55 @@ def test_a_callback_racing_the_shutdown_is_a_normal_stop():
 def test_a_real_error_in_a_callback_still_raises():
     with pytest.raises(RuntimeError, match='a real bug'):
         node_main.run(lambda: _StopsMidCallback(fail_while_up=True))
+
+
+# A node main() run in a fresh process, so that rclpy's signal handlers are its own. argv[1]
+# says what goes wrong: 'quiet_shutdown' shuts the context down the way rclpy's signal thread
+# does (no Python callback, nothing wakes the executor) while the executor sleeps in its wait;
+# 'late_ctrl_c' lets a Ctrl-C land after the spin has ended, inside destroy_node.
+_NODE_MAIN_CHILD = textwrap.dedent('''
+    import linecache, os, signal, sys, threading, time
+    import rclpy
+    from rclpy.node import Node
+    from rlp_description.node_main import run
+
+    def main_thread_is_waiting():
+        frame = sys._current_frames().get(threading.main_thread().ident)
+        return frame is not None and 'wait_set.wait(' in linecache.getline(
+            frame.f_code.co_filename, frame.f_lineno)
+
+    def shut_down_while_waiting():
+        deadline = time.monotonic() + 30
+        while not main_thread_is_waiting():
+            assert time.monotonic() < deadline, 'the executor never waited'
+            time.sleep(0.01)    # polling the main thread's frame, bounded by the deadline
+        rclpy.get_default_context().handle.shutdown()
+
+    class Child(Node):
+        def __init__(self):
+            super().__init__('node_main_child')
+            if sys.argv[1] == 'quiet_shutdown':
+                threading.Thread(target=shut_down_while_waiting, daemon=True).start()
+            else:
+                self.create_timer(0.01, rclpy.shutdown)      # the spin ends on the shutdown...
+
+        def destroy_node(self):
+            if sys.argv[1] == 'late_ctrl_c':
+                os.kill(os.getpid(), signal.SIGINT)          # ...and the Ctrl-C lands after it
+            super().destroy_node()
+
+    sys.exit(run(Child))
+    ''')
+
+
+@pytest.mark.parametrize('what', ['quiet_shutdown', 'late_ctrl_c'])
+def test_every_way_a_stop_can_land_is_a_clean_exit(what):
+    """Jazzy's signal thread wakes the executor before it shuts the context down, so a wait
+    woken early can sleep again on a context that then goes down silently (a Ctrl-C that
+    hung a launched node); and the KeyboardInterrupt of that Ctrl-C can land after the spin."""
+    try:
+        proc = subprocess.run([sys.executable, '-c', _NODE_MAIN_CHILD, what],
+                              capture_output=True, text=True, timeout=60)
+    except subprocess.TimeoutExpired as e:
+        pytest.fail(f'run() did not return after the shutdown:\n{e.stdout}\n{e.stderr}')
+    assert (proc.returncode, proc.stderr) == (0, ''), proc.stdout + proc.stderr
