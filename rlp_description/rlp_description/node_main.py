@@ -8,8 +8,8 @@ ends:
 - the stop is noticed however the context went down. Jazzy's signal thread triggers the
   executors' guard conditions *before* it shuts the contexts down, so a wait woken by the
   trigger can see a context still up, sleep again, and never hear of the shutdown (a node with
-  no timer then hangs until SIGKILL). The executor therefore never sleeps longer than
-  SHUTDOWN_POLL_S;
+  no timer then sleeps on until another signal wakes it). The executor therefore never sleeps
+  longer than SHUTDOWN_POLL_S;
 - a Ctrl-C whose KeyboardInterrupt lands after the spin has ended (in destroy_node, say:
   ros-tooling/topic_tools#104) is a stop request that is already being carried out, not a crash.
 """
