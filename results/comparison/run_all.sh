@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The nine runs of the paper's comparisons (issue 15), and one of ours (sdc_gain3), one after another, each resumable:
-# a run that has a checkpoint continues from it, a finished one (policy.pt) is skipped.
+# The nine runs of the paper's comparisons (issue 15), then one of ours (sdc_gain3), one after another, each
+# resumable: a run that has a checkpoint continues from it, a finished one (policy.pt, in OUT or recorded
+# in results/comparison/runs/) is skipped.
 #
 #   bash results/comparison/run_all.sh            # all nine, in the background is wise:
 #   nohup bash results/comparison/run_all.sh > runs/comparison.log 2>&1 &
@@ -26,6 +27,7 @@ THREADS=${THREADS:-2}
 # each update (which also makes the late updates about twice as fast).
 RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0 --target-kl 0.05}
 OUT=${OUT:-runs}
+RECORDED=results/comparison/runs
 
 ONLY=" $* "
 mkdir -p "$OUT"
@@ -35,6 +37,8 @@ run() {  # name, then the run's own flags
     local dir="$OUT/cmp_$name" lock
     if [ "$ONLY" != "  " ] && [[ "$ONLY" != *" $name "* ]]; then return; fi
     if [ -f "$dir/policy.pt" ]; then echo "cmp_$name: done"; return; fi
+    # a finished run recorded in results/ is done too, where runs/ is a fresh folder
+    if [ -f "$RECORDED/cmp_$name/policy.pt" ]; then echo "cmp_$name: done ($RECORDED)"; return; fi
     exec {lock}>"$dir.lock"
     if ! flock -n "$lock"; then echo "cmp_$name: another instance is making it"; exec {lock}>&-; return; fi
     local resume=()
@@ -52,9 +56,6 @@ run sdc --curriculum sdc
 run ere --curriculum ere
 run lic --curriculum lic
 run eie --curriculum eie
-# Ours, beside the paper's four: SDC whose r_p factor pays for harder scenes (1 - exp(-3 tau),
-# not eq. 24's 1 - exp(-20 tau), under which the paper's SDC lowers its tau)
-run sdc_gain3 --curriculum sdc --sdc-gain 3
 # Networks under SDC (Fig. 15); lstm is cmp_sdc
 run fc --curriculum sdc --network fc
 run lstm2 --curriculum sdc --network lstm2
@@ -62,3 +63,6 @@ run lstm3 --curriculum sdc --network lstm3
 # Rewards under SDC (Fig. 16); pr_cb_ms is cmp_sdc
 run pr_cb --curriculum sdc --reward pr_cb
 run pr --curriculum sdc --reward pr
+# Ours, after the paper's nine: SDC whose r_p factor pays for harder scenes (1 - exp(-3 tau),
+# not eq. 24's 1 - exp(-20 tau), under which the paper's SDC lowers its tau)
+run sdc_gain3 --curriculum sdc --sdc-gain 3
