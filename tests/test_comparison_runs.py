@@ -8,11 +8,12 @@ from conftest import REPO
 # A recipe the script's ten flag sets all accept, on the toy env: seconds a run.
 TOY_RECIPE = ('--env toy --rollout-frames 96 --envs-per-worker 4 --seq-len 8 '
               '--minibatch-frames 32 --epochs 2 --max-steps 16 --hidden 8')
-RUNS = ('sdc', 'ere', 'lic', 'eie', 'sdc_gain3', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr')
+RUNS = ('sdc', 'ere', 'lic', 'eie', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr', 'sdc_gain3')
 
 
-def run_all(out, frames, *names):
-    env = dict(os.environ, RECIPE=TOY_RECIPE, FRAMES=str(frames), OUT=str(out), THREADS='1')
+def run_all(out, frames, *names, recorded=None):
+    env = dict(os.environ, RECIPE=TOY_RECIPE, FRAMES=str(frames), OUT=str(out), THREADS='1',
+               RECORDED=str(recorded or out / 'recorded'))
     proc = subprocess.run(['bash', str(REPO / 'results' / 'comparison' / 'run_all.sh'), *names],
                           env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -42,3 +43,14 @@ def test_run_all_makes_the_ten_runs_once_each_and_resumes_a_stopped_one(tmp_path
     assert '--resume' in lines[0] and lines[1:] == [f'cmp_{name}: done' for name in RUNS[1:]]
     rows = (tmp_path / 'cmp_sdc' / 'progress.csv').read_text().splitlines()[1:]
     assert [r.split(',')[1] for r in rows] == ['96', '192']
+
+
+def test_a_run_recorded_in_results_is_not_made_again(tmp_path):
+    # a fresh clone has no runs/, but finished runs are kept in results/comparison/runs/
+    recorded = tmp_path / 'recorded'
+    (recorded / 'cmp_ere').mkdir(parents=True)
+    (recorded / 'cmp_ere' / 'policy.pt').write_bytes(b'')
+    lines = run_all(tmp_path / 'runs', 96, 'sdc', 'ere', recorded=recorded)
+    assert lines[0].startswith('cmp_sdc: ') and 'python -m rlp_policy_pkg.train' in lines[0]
+    assert lines[1] == f'cmp_ere: done ({recorded})'
+    assert not (tmp_path / 'runs' / 'cmp_ere').exists()

@@ -11,8 +11,9 @@
 # OUT/cmp_NAME.lock, and an instance skips a run another one is making.
 #
 # FRAMES (default 1,536,000 a run, 375 rollouts, against the paper's 1e7), RECIPE (the
-# from-scratch recipe every run shares) and THREADS (torch threads of the update, default 2;
-# 1 when another run shares the two cores) can be set from the environment. Then:
+# from-scratch recipe every run shares), THREADS (torch threads of the update, default 2;
+# 1 when another run shares the two cores), OUT (default runs) and RECORDED (where finished
+# runs are kept, default results/comparison/runs) can be set from the environment. Then:
 #   python results/paper_comparison.py --group curricula --run eie=runs/cmp_eie ... (README.md)
 set -eo pipefail
 cd "$(dirname "$0")/../.."
@@ -27,7 +28,7 @@ THREADS=${THREADS:-2}
 # each update (which also makes the late updates about twice as fast).
 RECIPE=${RECIPE:---recipe paper --encoder keypoints --laser-crop 24 --value-norm --input-norm --critic-trains-encoder --encoder-lr 5e-5 --actor-lr 3e-4 --c2 0 --target-kl 0.05}
 OUT=${OUT:-runs}
-RECORDED=results/comparison/runs
+RECORDED=${RECORDED:-results/comparison/runs}   # finished runs kept in the repository
 
 ONLY=" $* "
 mkdir -p "$OUT"
