@@ -9,8 +9,10 @@ episodes still running, and how many frames that is (of 20 x 120); over the same
 mean SPR reward a frame and the share of frames that reduce (cover at least one pattern pixel,
 the condition of the combo and miss terms).
 
-With the servo's speed as the reference (it is probed first), each policy also gets its speed
-floor: the learned mean remaining ratio at tau = 1 that even a perfect path would leave at that
+The dot's speed on the image (px a frame, where it is seen in two frames running) is what
+covers the pattern: the position part of an action also moves the target along the beam,
+which does not move the dot. With the servo's dot speed as the reference (it is probed first),
+each policy also gets its speed floor: the learned mean remaining ratio at tau = 1 that even a perfect path would leave at that
 speed. Per pattern that is max(0, 1 - 256 frames x (speed / servo speed) / the servo's mean
 episode length), the servo's lengths read from its evaluation (SERVO_EVAL, 50 episodes a
 pattern), where it covers nearly everything (0.011) at full speed; a pattern it takes 250 frames
@@ -37,18 +39,23 @@ def action_speed(name):
         obs, info = env.reset(seed=SEED)
         policy.reset(SCENES)
         alive = np.ones(SCENES, bool)
-        lengths, rewards, reduced = [], [], []
+        lengths, rewards, reduced, moves = [], [], [], []
         for _ in range(FRAMES):
             action = policy.act(obs, info)
             lengths.append(np.linalg.norm(np.clip(action[:, :3], -4, 4), axis=1)[alive])
+            before = info['laser_pixel']
             obs, reward, terminated, truncated, info = env.step(action)
             rewards.append(np.asarray(reward)[alive])
             reduced.append((env.reward_fn.combo > 0)[alive])
             alive &= ~(terminated | truncated)
+            # the dot's step on the image, where it was seen in both frames of one episode
+            move = np.linalg.norm(info['laser_pixel'] - before, axis=1)
+            moves.append(move[alive & np.isfinite(move)])
     finally:
         env.close()
     lengths = np.concatenate(lengths)
-    return lengths.mean(), len(lengths), np.concatenate(rewards).mean(), np.concatenate(reduced).mean()
+    return (lengths.mean(), len(lengths), np.concatenate(rewards).mean(),
+            np.concatenate(reduced).mean(), np.concatenate(moves).mean())
 
 
 def servo_lengths(path=SERVO_EVAL):
@@ -69,12 +76,12 @@ def main():
     names = ['servo'] + [n for n in p.parse_args().policies if n != 'servo']
     lengths, servo_speed = servo_lengths(), None
     for name in names:
-        speed, frames, reward, reduced = action_speed(name)
-        servo_speed = servo_speed or speed
+        speed, frames, reward, reduced, pixels = action_speed(name)
+        servo_speed = servo_speed or pixels
         print(f'{name}: mean |dx| {speed:.2f} units a frame over {frames} of {SCENES * FRAMES} '
-              f'frames; reward {reward:.3f} a frame, {reduced:.0%} of frames reduce; '
-              f'{speed / servo_speed:.0%} of the servo\'s speed, speed floor '
-              f'{speed_floor(speed / servo_speed, lengths):.3f}')
+              f'frames; reward {reward:.3f} a frame, {reduced:.0%} of frames reduce; the dot '
+              f'{pixels:.2f} px a frame, {pixels / servo_speed:.0%} of the servo\'s, speed floor '
+              f'{speed_floor(pixels / servo_speed, lengths):.3f}')
 
 
 if __name__ == '__main__':
