@@ -302,6 +302,27 @@ def test_resume_may_anneal_the_rates_c2_target_kl_and_sdc_gain_but_not_add_an_en
     assert main(TOY + ['--out', plain, '--frames', '192', '--resume', '--hidden', '16']) == 2
 
 
+def test_resume_with_a_new_init_log_std_forks_the_run_at_that_sigma_once(tmp_path):
+    out = str(tmp_path / 'run')
+    assert main(TOY + ['--out', out, '--frames', '96']) == 0
+
+    def log_std():
+        return checkpoint.load(os.path.join(out, 'checkpoint.pt'), kind='train')['model']['log_std']
+    assert torch.all(log_std().abs() < 0.5)
+    # the fork: sigma set to e^-1, then an iteration at an actor rate of 0 keeps it exactly
+    assert main(TOY + ['--out', out, '--frames', '192', '--resume', '--init-log-std', '-1',
+                       '--actor-lr', '0']) == 0
+    assert torch.equal(log_std(), torch.full((4,), -1.0))
+    # the fork trains on, and a resume with the same flag goes on from there, not from -1 again
+    assert main(TOY + ['--out', out, '--frames', '288', '--resume', '--init-log-std', '-1',
+                       '--actor-lr', '3e-4']) == 0
+    trained = log_std()
+    assert not torch.equal(trained, torch.full((4,), -1.0))
+    assert main(TOY + ['--out', out, '--frames', '384', '--resume', '--init-log-std', '-1',
+                       '--actor-lr', '0']) == 0
+    assert torch.equal(log_std(), trained)
+
+
 def test_keep_every_keeps_one_actor_per_frame_bucket(tmp_path):
     out = tmp_path / 'run'
     assert main(TOY + ['--out', str(out), '--frames', '480', '--ckpt-every', '1',

@@ -50,9 +50,9 @@ OVERRIDES = {'curriculum': 'curriculum', 'frames': 'total_frames', 'envs_per_wor
              'laser_crop': 'laser_crop', 'target_kl': 'target_kl'}
 # ...of which a resumed run may change these (the rest must match the checkpoint). The rates,
 # c2 and target_kl anneal a run: its critic and Adam's moments carry on, only the steps change;
-# sdc_gain changes what SDC pays for its tau from then on.
+# sdc_gain changes what SDC pays for its tau from then on; init_log_std forks it at a new sigma.
 RESUME_MAY_CHANGE = ('total_frames', 'ckpt_every', 'precision', 'actor_lr', 'critic_lr',
-                     'encoder_lr', 'c2', 'target_kl', 'sdc_gain')
+                     'encoder_lr', 'c2', 'target_kl', 'sdc_gain', 'init_log_std')
 # What shapes the actor: --init takes these from its checkpoint.
 ACTOR_FIELDS = ('network', 'encoder', 'keypoints', 'hidden', 'laser_crop')
 
@@ -118,7 +118,8 @@ def build_parser():
                    help='SDC: the randomization level the tau head starts at (default 0.5, ours)')
     p.add_argument('--c2', type=float, help='weight of the entropy bonus (default 0.01, paper)')
     p.add_argument('--init-log-std', type=float,
-                   help="log sigma of the actions at the start (default 0; with --init it replaces the checkpoint's)")
+                   help="log sigma of the actions at the start (default 0; with --init it replaces the checkpoint's; "
+                        "with --resume, a value other than the run's last one sets sigma there: a fork)")
     p.add_argument('--noise-correlation', type=float, metavar='RHO',
                    help='AR(1) correlation of the exploration noise on the position deltas, '
                         'frame to frame (ours; default 0: white noise, as the paper)')
@@ -207,7 +208,7 @@ def main(argv=None):
         return fail(str(exc))
     out = args.out or os.path.join('runs', f'{cfg.curriculum}_s{cfg.seed}')
 
-    init = ckpt = resume_path = None
+    init = ckpt = resume_path = fork_log_std = None
     try:
         if args.init:
             if args.resume is not None:
@@ -216,6 +217,9 @@ def main(argv=None):
         if args.resume is not None:
             resume_path = os.path.join(out, 'checkpoint.pt') if args.resume == 'auto' else args.resume
             ckpt, cfg = with_resume(overrides, resume_path)
+            # the config records a fork's sigma, so resuming the fork with the same flags goes on
+            if overrides.get('init_log_std', ckpt['config'].init_log_std) != ckpt['config'].init_log_std:
+                fork_log_std = overrides['init_log_std']
     except (ValueError, ckpt_io.CheckpointError) as exc:
         return fail(str(exc))
 
@@ -241,6 +245,8 @@ def main(argv=None):
         if ckpt is not None:
             trainer.load(ckpt, resume_path)
             ckpt = None
+        if fork_log_std is not None:
+            trainer.set_log_std(fork_log_std)
         if init is not None:
             trainer.init_actor(init, args.init, log_std=overrides.get('init_log_std'))
         if comm.is_root:

@@ -187,8 +187,12 @@ class Trainer:
         actor = {k: v for k, v in ckpt['model'].items() if k.startswith(ckpt_io.ACTOR_PREFIXES)}
         self.agent.load_state_dict(actor, strict=False)
         if log_std is not None:
-            with torch.no_grad():
-                self.agent.log_std.fill_(float(log_std))
+            self.set_log_std(log_std)
+
+    def set_log_std(self, log_std):
+        """Sets the actor's log sigma on every action dimension (the optimizer's moments stay)."""
+        with torch.no_grad():
+            self.agent.log_std.fill_(float(log_std))
 
     def load(self, ckpt, path='checkpoint'):
         """Restores a payload from checkpoint.load(); every worker reads the same file."""
