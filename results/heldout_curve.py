@@ -5,7 +5,8 @@
 Each RUN_DIR/snapshots/*.pt (`train --keep-every FRAMES` keeps them) is evaluated with the
 evaluation CLI (mean actions, tau = 1, `--episodes` per pattern, scene seeds from --seed: a
 stream the training envs do not draw from) on the learned and the unlearned patterns. The
-numbers go to RUN_DIR/heldout.csv, one row a snapshot; a snapshot already in it is not
+numbers go to RUN_DIR/heldout.csv, one row a snapshot (with the dot's mean speed on the learned
+patterns, px a frame); a snapshot already in it is not
 evaluated again. The figure puts each run's learned and unlearned remaining ratio against its
 training frames, beside the training remaining ratio from progress.csv.
 """
@@ -25,7 +26,7 @@ import torch  # noqa: E402
 from training_log import trailing_mean, training_rows  # noqa: E402
 
 COLUMNS = ('snapshot', 'frames', 'learned_remaining_gt', 'unlearned_remaining_gt',
-           'learned_hausdorff', 'episodes_per_pattern')
+           'learned_hausdorff', 'episodes_per_pattern', 'learned_speed')
 
 
 def snapshot_frames(path):
@@ -61,9 +62,11 @@ def update_run(run, episodes, seed):
                      'learned_remaining_gt': s['learned_mean_remaining_gt'],
                      'unlearned_remaining_gt': s['unlearned_mean_remaining_gt'],
                      'learned_hausdorff': s['learned_mean_hausdorff'],
-                     'episodes_per_pattern': episodes})
+                     'episodes_per_pattern': episodes,
+                     'learned_speed': s.get('learned_mean_speed')})
         print(f'{run}: {name} at {frames} frames: learned {s["learned_mean_remaining_gt"]:.3f}, '
-              f'unlearned {s["unlearned_mean_remaining_gt"]:.3f}', flush=True)
+              f'unlearned {s["unlearned_mean_remaining_gt"]:.3f}, the dot '
+              f'{s.get("learned_mean_speed") or float("nan"):.2f} px a frame', flush=True)
         rows.sort(key=lambda r: int(r['frames']))
         with open(table + '.tmp', 'w', newline='') as f:
             w = csv.DictWriter(f, COLUMNS)

@@ -17,7 +17,7 @@ for pkg in ('rlp_sim_pkg', 'rlp_perception_pkg', 'rlp_policy_pkg'):
 from rlp_policy_pkg import episodes  # noqa: E402
 from rlp_policy_pkg import evaluate as E  # noqa: E402
 from rlp_policy_pkg import evaluation_tables  # noqa: E402
-from rlp_policy_pkg.policies import ServoPolicy, load_policy  # noqa: E402
+from rlp_policy_pkg.policies import Policy, ServoPolicy, load_policy  # noqa: E402
 from rlp_sim_pkg.patterns import parse_list  # noqa: E402
 
 SUMMARY_KEYS = ('learned_mean_remaining_gt', 'learned_mean_remaining_prr',
@@ -62,6 +62,8 @@ def test_cli_writes_tables_summary_and_figures(evaluated):
     with open(out / 'eval_episodes.csv') as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2 * 2 * 2
+    assert all(float(r['speed']) > 0 for r in rows)
+    assert summary['servo']['1.0']['learned_mean_speed'] > 0
     md = (out / 'eval_tables.md').read_text()
     assert '(a) circle' in md and '(a) line' in md and 'cf. paper Table 8' in md
     with open(out / 'remaining_gt_learned_tau0.0.csv') as f:
@@ -82,6 +84,28 @@ def test_episodes_are_seeded_per_pattern_and_episode_and_repeat_exactly():
     for a, b in zip(sorted(first, key=key), sorted(again, key=key)):
         assert (a.remaining_gt, a.remaining_prr, a.hausdorff) == \
             (b.remaining_gt, b.remaining_prr, b.hausdorff)
+
+
+class Still(Policy):
+    """Holds the laser where it starts."""
+    name = 'still'
+
+    def act(self, obs, info=None):
+        return np.zeros((len(obs), 4), np.float32)
+
+
+def test_the_dot_speed_is_its_mean_step_on_the_image():
+    jobs = [(p, 0, episodes.episode_seed(p, 0)) for p in ('circle', 'diamond')]
+    moving = episodes.run_episodes(ServoPolicy(), jobs, 0.0, keep_images=lambda job: True)
+    still = episodes.run_episodes(Still(), jobs, 0.0, keep_images=lambda job: True)
+    for e in moving:
+        steps = np.linalg.norm(np.diff(e.path, axis=0), axis=1)
+        # at tau 0 the dot is seen in every frame: the speed is the path's mean step
+        assert len(e.path) >= e.length
+        assert e.speed == pytest.approx(steps.mean())
+        assert e.speed > 0.5
+    for e in still:
+        assert e.speed < 0.05
 
 
 def test_sdc_policies_get_the_tau_step_with_the_tau_forced():

@@ -136,16 +136,18 @@ class Demo:
         first, last = rec.frames[0][1], rec.frames[-1][1]
         prr = PRR(*first.shape[:2])
         prr.reset(first)                      # what perception_node took as the pattern
-        path = [rec.pixels[t][:2] for t, _ in rec.frames if t in rec.pixels]
-        path = np.array([p for p in path if math.isfinite(p[0]) and math.isfinite(p[1])],
-                        np.float64).reshape(-1, 2)
+        seen = [rec.pixels[t][:2] if t in rec.pixels else (math.nan, math.nan) for t, _ in rec.frames]
+        seen = np.asarray(seen, np.float64).reshape(-1, 2)
+        path = seen[np.isfinite(seen).all(axis=1)]
+        steps = np.linalg.norm(np.diff(seen, axis=0), axis=1)   # NaN where a frame lacks the dot
+        steps = steps[np.isfinite(steps)]
         return Episode(
             policy=policy, tau=self.args.tau, pattern=pattern, learned=is_learned(pattern),
             episode=number, seed=seed, remaining_gt=math.nan,
             remaining_prr=self.node.remaining,     # the laser is off by now: the episode's last
             hausdorff=hausdorff_distance(mask_points(prr.pattern), path),
             length=len(rec.frames), reward=math.nan, path=path, first_image=first,
-            last_image=last)
+            last_image=last, speed=float(steps.mean()) if len(steps) else math.nan)
 
 
 def launch_graph(args, log):

@@ -5,8 +5,8 @@
 
 Every job runs deterministically from its scene seed, so every policy meets the same scenes.
 Per episode: the remaining ratio lambda (paper eq. 25) from the PRR image and from ground
-truth, and the Hausdorff distance in pixels between the initial pattern's pixels and the
-laser centroids of the path (inf for an empty path).
+truth, the Hausdorff distance in pixels between the initial pattern's pixels and the
+laser centroids of the path (inf for an empty path), and the dot's speed on the image.
 """
 import math
 import zlib
@@ -38,6 +38,9 @@ class Episode:
     path: np.ndarray = None           # (M, 2) laser centroids, pixels
     first_image: np.ndarray = None    # H x W x 3: the initial I_reduce
     last_image: np.ndarray = None     # H x W x 3: the final I_reduce
+    # px a frame: the dot's mean step on the image over the frames it is seen in and in the
+    # one before (NaN if never); at 256 frames an episode, what can be covered at all
+    speed: float = math.nan
 
 
 def episode_seed(pattern, episode, base_seed=0):
@@ -81,6 +84,8 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
     length = np.zeros(n, int)
     reward = np.zeros(n)
     remaining = {'gt': np.ones(n), 'prr': np.ones(n)}
+    last_pixel = np.full((n, 2), np.nan)
+    steps, stepped = np.zeros(n), np.zeros(n, int)
 
     def record(obs, info, live):
         for i in np.nonzero(live & ~info['tau_step'])[0]:
@@ -90,6 +95,10 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
             x, y = info['laser_pixel'][i]
             if math.isfinite(x) and math.isfinite(y):
                 paths[i].append((float(x), float(y)))
+                if np.isfinite(last_pixel[i]).all():
+                    steps[i] += math.hypot(x - last_pixel[i, 0], y - last_pixel[i, 1])
+                    stepped[i] += 1
+            last_pixel[i] = x, y
 
     record(obs, info, ~done)
     while not done.all():
@@ -116,5 +125,6 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
             float(remaining['gt'][i]), float(remaining['prr'][i]),
             hausdorff_distance(mask_points(pattern_mask[i]), path), int(length[i]),
             float(reward[i]), path if keep else None, first[i] if keep else None,
-            obs[i].transpose(1, 2, 0).copy() if keep else None))
+            obs[i].transpose(1, 2, 0).copy() if keep else None,
+            speed=float(steps[i] / stepped[i]) if stepped[i] else math.nan))
     return out

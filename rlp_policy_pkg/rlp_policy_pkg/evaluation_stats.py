@@ -12,6 +12,11 @@ def _finite_mean(values):
     return float(np.mean(values)) if values else math.inf
 
 
+def _nan_mean(values):
+    values = [v for v in values if math.isfinite(v)]
+    return float(np.mean(values)) if values else math.nan
+
+
 def per_pattern(episodes):
     """{(policy, tau, pattern): stats dict} over the episodes."""
     groups = {}
@@ -30,7 +35,8 @@ def per_pattern(episodes):
             hausdorff=_finite_mean(hd),
             hausdorff_inf_episodes=sum(not math.isfinite(h) for h in hd),
             length=float(np.mean([e.length for e in eps])),
-            reward=float(np.mean([e.reward for e in eps])))
+            reward=float(np.mean([e.reward for e in eps])),
+            speed=_nan_mean([e.speed for e in eps]))
     return stats
 
 
@@ -46,7 +52,7 @@ def summary(stats):
             for group, learned in (('learned', True), ('unlearned', False)):
                 rows = [s for s in pats.values() if s['learned'] == learned]
                 entry[f'{group}_patterns'] = len(rows)
-                for key in ('remaining_gt', 'remaining_prr', 'hausdorff'):
+                for key in ('remaining_gt', 'remaining_prr', 'hausdorff', 'speed'):
                     vals = [s[key] for s in rows if s[key] is not None]
                     entry[f'{group}_mean_{key}'] = float(np.mean(vals)) if vals else None
             entry['episodes_per_pattern'] = max((s['episodes'] for s in pats.values()),

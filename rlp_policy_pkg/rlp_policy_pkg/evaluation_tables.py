@@ -95,7 +95,8 @@ def write_tables(stats, out_dir):
 def _per_pattern_md(stats, tau):
     """One row per pattern: remaining GT / PRR and Hausdorff of every policy."""
     policies = sorted({k[0] for k in stats if k[1] == tau})
-    header = ['pattern'] + [f'{p} {m}' for p in policies for m in ('λ GT', 'λ PRR', 'Hausdorff')]
+    metrics = ('λ GT', 'λ PRR', 'Hausdorff', 'dot px/frame')
+    header = ['pattern'] + [f'{p} {m}' for p in policies for m in metrics]
     lines = [f'### Per pattern (mean ± std over episodes), tau = {tau:.1f}', '', _md_row(header),
              _md_row(['---'] * len(header))]
     for pattern in _ordered_patterns(stats):
@@ -103,11 +104,11 @@ def _per_pattern_md(stats, tau):
         for policy in policies:
             s = stats.get((policy, tau, pattern))
             if s is None:
-                cells += ['', '', '']
+                cells += [''] * len(metrics)
                 continue
             cells += [f"{s['remaining_gt']:.3f} ± {s['remaining_gt_std']:.3f}",
                       f"{s['remaining_prr']:.3f} ± {s['remaining_prr_std']:.3f}",
-                      fmt_value(s['hausdorff'], 'hausdorff')]
+                      fmt_value(s['hausdorff'], 'hausdorff'), f"{s.get('speed', math.nan):.2f}"]
         lines.append(_md_row(cells))
     return lines + ['']
 
@@ -117,7 +118,7 @@ def _md_row(cells):
 
 
 EPISODE_FIELDS = ['policy', 'tau', 'pattern', 'learned', 'episode', 'seed', 'remaining_gt',
-                  'remaining_prr', 'hausdorff', 'length', 'reward']
+                  'remaining_prr', 'hausdorff', 'length', 'reward', 'speed']
 
 
 def write_episodes_csv(episodes, path):
