@@ -8,7 +8,7 @@ from conftest import REPO
 # A recipe the script's ten flag sets all accept, on the toy env: seconds a run.
 TOY_RECIPE = ('--env toy --rollout-frames 96 --envs-per-worker 4 --seq-len 8 '
               '--minibatch-frames 32 --epochs 2 --max-steps 16 --hidden 8')
-RUNS = ('sdc', 'ere', 'lic', 'eie', 'fc', 'lstm2', 'lstm3', 'pr_cb', 'pr', 'sdc_gain3')
+RUNS = ('sdc', 'ere', 'lic', 'eie', 'fc', 'pr_cb', 'pr', 'lstm2', 'lstm3', 'sdc_gain3')
 
 
 def run_all(out, frames, *names, recorded=None):

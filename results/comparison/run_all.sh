@@ -57,13 +57,15 @@ run sdc --curriculum sdc
 run ere --curriculum ere
 run lic --curriculum lic
 run eie --curriculum eie
-# Networks under SDC (Fig. 15); lstm is cmp_sdc
+# Networks under SDC (Fig. 15); lstm is cmp_sdc. fc first, then the rewards, whose dot speeds
+# tell whether the combo and miss terms make the actor cautious (results/README.md)
 run fc --curriculum sdc --network fc
-run lstm2 --curriculum sdc --network lstm2
-run lstm3 --curriculum sdc --network lstm3
 # Rewards under SDC (Fig. 16); pr_cb_ms is cmp_sdc
 run pr_cb --curriculum sdc --reward pr_cb
 run pr --curriculum sdc --reward pr
+# The networks' other two
+run lstm2 --curriculum sdc --network lstm2
+run lstm3 --curriculum sdc --network lstm3
 # Ours, after the paper's nine: SDC whose r_p factor pays for harder scenes (1 - exp(-3 tau),
 # not eq. 24's 1 - exp(-20 tau), under which the paper's SDC lowers its tau)
 run sdc_gain3 --curriculum sdc --sdc-gain 3
