@@ -11,12 +11,13 @@ the condition of the combo and miss terms).
 
 The dot's speed on the image (px a frame, where it is seen in two frames running) is what
 covers the pattern: the position part of an action also moves the target along the beam,
-which does not move the dot. With the servo's dot speed as the reference (it is probed first),
-each policy also gets its speed floor: the learned mean remaining ratio at tau = 1 that even a perfect path would leave at that
-speed. Per pattern that is max(0, 1 - 256 frames x (speed / servo speed) / the servo's mean
-episode length), the servo's lengths read from its evaluation (SERVO_EVAL, 50 episodes a
-pattern), where it covers nearly everything (0.011) at full speed; a pattern it takes 250 frames
-to cover cannot be covered in 256 at 60 % of that speed.
+which does not move the dot. With the servo's dot speed as the reference (it is probed
+first), each policy also gets its speed floor: the learned mean remaining ratio at tau = 1
+that even a perfect path would leave at that speed. Per pattern that is
+max(0, 1 - 256 frames x (speed / servo speed) / the servo's mean episode length), the
+servo's lengths read from its evaluation (SERVO_EVAL, 50 episodes a pattern), where it covers
+nearly everything (0.011) at full speed: a pattern it takes 250 frames to cover cannot be
+covered in 256 at 60 % of that speed.
 """
 import argparse
 import csv
