@@ -7,14 +7,9 @@ import os
 import numpy as np
 
 
-def _finite_mean(values):
+def _finite_mean(values, empty=math.inf):
     values = [v for v in values if math.isfinite(v)]
-    return float(np.mean(values)) if values else math.inf
-
-
-def _nan_mean(values):
-    values = [v for v in values if math.isfinite(v)]
-    return float(np.mean(values)) if values else math.nan
+    return float(np.mean(values)) if values else empty
 
 
 def per_pattern(episodes):
@@ -36,7 +31,7 @@ def per_pattern(episodes):
             hausdorff_inf_episodes=sum(not math.isfinite(h) for h in hd),
             length=float(np.mean([e.length for e in eps])),
             reward=float(np.mean([e.reward for e in eps])),
-            speed=_nan_mean([e.speed for e in eps]))
+            speed=_finite_mean([e.speed for e in eps], empty=math.nan))
     return stats
 
 
