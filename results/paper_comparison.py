@@ -116,7 +116,9 @@ def read_table(path):
     return rows[0], rows[1:]
 
 
-def markdown_table(stem, title, paper, eval_dir):
+def markdown_table(stem, title, paper, eval_dir, baseline=False):
+    """Our table `stem` with the paper's rows of the same names under it; with `baseline`
+    also the paper's EIE in its own fixed scene (a row of its curricula table, Table 8)."""
     path = os.path.join(eval_dir, f'{stem}_tau1.0.csv')
     if not os.path.exists(path):          # e.g. --patterns without an unlearned one
         return []
@@ -128,7 +130,7 @@ def markdown_table(stem, title, paper, eval_dir):
         lines.append('| ' + ' | '.join(cells) + ' |')
     names = {r[0] for r in rows}
     for name, values in (paper or {}).items():
-        if name in names or name == 'baseline':
+        if name in names or (baseline and name == 'baseline'):
             label = 'paper: EIE, its own fixed scene' if name == 'baseline' else f'paper: {name}'
             cells = [_cell(v, stem) for v in paper_row(values, header[1:])]
             lines.append('| ' + ' | '.join([label] + cells) + ' |')
@@ -204,7 +206,7 @@ def main():
              f'Evaluation: {args.episodes} seeded episodes per pattern, tau = 1, mean actions '
              '(`eval/`). Training curves: `curves.png`.', '']
     for stem, title, paper in TABLES:
-        lines += markdown_table(stem, title, paper, eval_dir)
+        lines += markdown_table(stem, title, paper, eval_dir, baseline=args.group == 'curricula')
     with open(os.path.join(args.out, 'comparison.md'), 'w') as f:
         f.write('\n'.join(lines))
     print(f"wrote {os.path.join(args.out, 'comparison.md')}")

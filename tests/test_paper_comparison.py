@@ -80,3 +80,19 @@ def test_the_papers_average_stands_only_under_a_mean_over_all_its_fifteen_patter
     assert paper_row(PAPER_TABLE8['sdc'], ['(o) modified_rose2', 'mean'])[0] == 0.1648
     assert str(paper_row(PAPER_TABLE8['sdc'], ['(o) modified_rose2', 'mean'])[1]) == 'nan'
     assert paper_row(PAPER_TABLE7['ere'], ['(b) x', '(e) y', 'mean'])[:2] == [float('inf'), 13.03]
+
+
+def test_the_papers_fixed_scene_eie_row_stands_only_under_the_curricula(tmp_path):
+    sys.path.insert(0, str(REPO / 'results'))
+    try:
+        from paper_comparison import PAPER_TABLE8, markdown_table
+    finally:
+        sys.path.pop(0)
+    with open(tmp_path / 'remaining_gt_learned_tau1.0.csv', 'w', newline='') as f:
+        csv.writer(f).writerows([['policy', '(a) circle', 'mean'], ['fc', '0.3', '0.3']])
+    args = ('remaining_gt_learned', 'Table 8', PAPER_TABLE8, tmp_path)
+    networks = markdown_table(*args)
+    curricula = markdown_table(*args, baseline=True)
+    assert [line for line in networks if line.startswith('| paper')] == []
+    assert [line.split(' | ')[0] for line in curricula if line.startswith('| paper')] == \
+        ['| paper: EIE, its own fixed scene']
