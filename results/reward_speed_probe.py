@@ -54,7 +54,7 @@ def step_rewards(step, terms):
     return w_p * step.r_p + w_c * step.r_c + w_m * step.r_m + step.penalty
 
 
-def trace(k, episodes=4, patterns=LEARNED, max_steps=None):
+def trace(k, episodes=10, patterns=LEARNED, max_steps=None):
     """The servo at k times its speed through `episodes` scenes of each pattern -> dict of (N,)."""
     jobs = [(p, e, episode_seed(p, e)) for p in patterns for e in range(episodes)]
     n = len(jobs)
