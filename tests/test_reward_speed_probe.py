@@ -29,8 +29,8 @@ def test_the_slowed_servo_moves_the_dot_slower_and_leaves_more():
     ratio = slow['speed'] / full['speed']
     assert np.all((0.2 < ratio) & (ratio < 0.7)), ratio
     assert np.all(slow['remaining'] > full['remaining'])
-    # the discount and the ablations are applied to the same episodes: pr pays r_p alone,
-    # worth at most 1 a frame, so its return stays under the full reward's plus the frames
+    # pr pays r_p alone, at most 1 a frame: its discounted return is at most the
+    # discounted sum of 60 ones
     for run in (slow, full):
         assert np.all(run['length'] == 60)
         assert np.all(run['return_pr'] <= (1 - probe.GAMMA ** 60) / (1 - probe.GAMMA))
