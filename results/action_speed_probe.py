@@ -26,6 +26,7 @@ import os
 import numpy as np
 
 from rlp_description.episodes import EPISODE_FRAMES
+from rlp_policy_pkg.episodes import DotSpeed
 from rlp_policy_pkg.policies import load_policy
 from rlp_policy_pkg.vector_env import SPRVectorEnv
 
@@ -40,7 +41,8 @@ def action_speed(name):
         obs, info = env.reset(seed=SEED)
         policy.reset(SCENES)
         alive = np.ones(SCENES, bool)
-        lengths, rewards, reduced, moves = [], [], [], []
+        lengths, rewards, reduced = [], [], []
+        speed = DotSpeed(SCENES)
         for _ in range(FRAMES):
             action = policy.act(obs, info)
             lengths.append(np.linalg.norm(np.clip(action[:, :3], -4, 4), axis=1)[alive])
@@ -49,14 +51,12 @@ def action_speed(name):
             rewards.append(np.asarray(reward)[alive])
             reduced.append((env.reward_fn.combo > 0)[alive])
             alive &= ~(terminated | truncated)
-            # the dot's step on the image, where it was seen in both frames of one episode
-            move = np.linalg.norm(info['laser_pixel'] - before, axis=1)
-            moves.append(move[alive & np.isfinite(move)])
+            speed.add(before, info['laser_pixel'], alive)
     finally:
         env.close()
     lengths = np.concatenate(lengths)
     return (lengths.mean(), len(lengths), np.concatenate(rewards).mean(),
-            np.concatenate(reduced).mean(), np.concatenate(moves).mean())
+            np.concatenate(reduced).mean(), speed.pooled())
 
 
 def servo_lengths(path=SERVO_EVAL):

@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from rlp_perception_pkg.reward import REWARD_TERMS
-from rlp_policy_pkg.episodes import episode_seed
+from rlp_policy_pkg.episodes import DotSpeed, episode_seed
 from rlp_policy_pkg.servo import Servo
 from rlp_policy_pkg.vector_env import SPRVectorEnv
 from rlp_sim_pkg.patterns import LEARNED
@@ -69,7 +69,7 @@ def trace(k, episodes=10, patterns=LEARNED, max_steps=None):
         live = np.ones(n, bool)
         returns = {terms: np.zeros(n) for terms in REWARD_TERMS}
         discount = np.ones(n)
-        length, steps, stepped = np.zeros(n, int), np.zeros(n), np.zeros(n, int)
+        length, speed = np.zeros(n, int), DotSpeed(n)
         remaining = np.ones(n)
         with tqdm(total=env.max_steps, desc=f'k={k:g}', leave=False) as bar:
             while live.any():
@@ -84,17 +84,14 @@ def trace(k, episodes=10, patterns=LEARNED, max_steps=None):
                     returns[terms] += np.where(live, discount * step_rewards(recorder.last, terms), 0.0)
                 discount *= GAMMA
                 length += live
-                move = np.linalg.norm(info['laser_pixel'] - before, axis=1)
-                seen = live & np.isfinite(move)
-                steps[seen] += move[seen]
-                stepped += seen
+                speed.add(before, info['laser_pixel'], live)
                 ended = live & (terminated | truncated)
                 remaining[ended] = info['remaining_gt'][ended]
                 live &= ~ended
                 bar.update(1)
     finally:
         env.close()
-    return {'speed': np.where(stepped > 0, steps / np.maximum(stepped, 1), np.nan),
+    return {'speed': speed.per_episode(),
             'remaining': remaining, 'length': length,
             **{f'return_{terms}': r for terms, r in returns.items()}}
 

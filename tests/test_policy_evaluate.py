@@ -108,6 +108,19 @@ def test_the_dot_speed_is_its_mean_step_on_the_image():
         assert e.speed < 0.05
 
 
+def test_dot_speed_counts_only_steps_seen_at_both_ends_of_live_episodes():
+    nan = math.nan
+    speed = episodes.DotSpeed(3)
+    speed.add([[0, 0], [nan, nan], [0, 0]], [[3, 4], [1, 1], [0, 2]], [True, True, True])
+    speed.add([[3, 4], [1, 1], [0, 2]], [[3, 5], [2, 1], [9, 9]], [True, True, False])
+    # episode 0: steps 5 and 1; 1: only the step seen at both ends (1); 2: ended before step two
+    assert speed.per_episode() == pytest.approx([3.0, 1.0, 2.0])
+    assert speed.pooled() == pytest.approx((5 + 1 + 1 + 2) / 4)
+    never = episodes.DotSpeed(1)
+    never.add([[nan, nan]], [[1, 1]], [True])
+    assert math.isnan(never.per_episode()[0]) and math.isnan(never.pooled())
+
+
 def test_sdc_policies_get_the_tau_step_with_the_tau_forced():
     jobs = [('lemniscate', 0, episodes.episode_seed('lemniscate', 0))]
     plain = episodes.run_episodes(ServoPolicy(), jobs, 1.0)[0]

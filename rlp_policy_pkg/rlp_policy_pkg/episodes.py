@@ -43,6 +43,34 @@ class Episode:
     speed: float = math.nan
 
 
+class DotSpeed:
+    """The dot's mean step on the image, px a frame, for each of N episodes run side by side.
+
+    A step counts where the dot is seen in the frames at both of its ends; the evaluation, the
+    speed probe and the reward-speed probe all measure speed this way.
+    """
+
+    def __init__(self, n):
+        self.total = np.zeros(n)
+        self.steps = np.zeros(n, int)
+
+    def add(self, before, after, live):
+        """One frame each: the dot's pixels (N, 2) before and after it (NaN where unseen)."""
+        move = np.linalg.norm(np.asarray(after, float) - np.asarray(before, float), axis=1)
+        counted = np.asarray(live, bool) & np.isfinite(move)
+        self.total[counted] += move[counted]
+        self.steps += counted
+
+    def per_episode(self):
+        """(N,) the mean step of each episode, NaN for one whose dot never moved in sight."""
+        return np.where(self.steps > 0, self.total / np.maximum(self.steps, 1), np.nan)
+
+    def pooled(self):
+        """The mean over every counted step of all N episodes (NaN if none)."""
+        steps = self.steps.sum()
+        return float(self.total.sum() / steps) if steps else math.nan
+
+
 def episode_seed(pattern, episode, base_seed=0):
     """The scene seed of (pattern, episode): the same for every policy and tau."""
     return (zlib.crc32(pattern.encode()) + 7919 * int(episode) + 1_000_003 * int(base_seed)) \
@@ -85,19 +113,18 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
     reward = np.zeros(n)
     remaining = {'gt': np.ones(n), 'prr': np.ones(n)}
     last_pixel = np.full((n, 2), np.nan)
-    steps, stepped = np.zeros(n), np.zeros(n, int)
+    speed = DotSpeed(n)
 
     def record(obs, info, live):
-        for i in np.nonzero(live & ~info['tau_step'])[0]:
+        real = live & ~info['tau_step']
+        speed.add(last_pixel, info['laser_pixel'], real)
+        for i in np.nonzero(real)[0]:
             if first[i] is None:          # the first real frame of the episode
                 first[i] = obs[i].transpose(1, 2, 0).copy()
                 pattern_mask[i] = env.initial_pattern[i].copy()
             x, y = info['laser_pixel'][i]
             if math.isfinite(x) and math.isfinite(y):
                 paths[i].append((float(x), float(y)))
-                if np.isfinite(last_pixel[i]).all():
-                    steps[i] += math.hypot(x - last_pixel[i, 0], y - last_pixel[i, 1])
-                    stepped[i] += 1
             last_pixel[i] = x, y
 
     record(obs, info, ~done)
@@ -116,6 +143,7 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
         if progress is not None and ended.any():
             progress.update(int(ended.sum()))
 
+    speeds = speed.per_episode()
     out = []
     for i, (pattern, ep, seed) in enumerate(chunk):
         path = np.asarray(paths[i], np.float64).reshape(-1, 2)
@@ -126,5 +154,5 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
             hausdorff_distance(mask_points(pattern_mask[i]), path), int(length[i]),
             float(reward[i]), path if keep else None, first[i] if keep else None,
             obs[i].transpose(1, 2, 0).copy() if keep else None,
-            speed=float(steps[i] / stepped[i]) if stepped[i] else math.nan))
+            speed=float(speeds[i])))
     return out
