@@ -23,7 +23,7 @@ import os
 import numpy as np
 from tqdm import tqdm
 
-from rlp_perception_pkg.reward import REWARD_TERMS
+from rlp_perception_pkg.reward import REWARD_TERMS, reward_params
 from rlp_policy_pkg.episodes import DotSpeed, episode_seed
 from rlp_policy_pkg.servo import Servo
 from rlp_policy_pkg.vector_env import SPRVectorEnv
@@ -50,8 +50,7 @@ class _RecordedReward:
 
 def step_rewards(step, terms):
     """The reward (N,) that the ablation `terms` pays for one recorded RewardStep."""
-    w_p, w_c, w_m = REWARD_TERMS[terms]
-    return w_p * step.r_p + w_c * step.r_c + w_m * step.r_m + step.penalty
+    return reward_params(terms).combine(step.r_p, step.r_c, step.r_m, step.penalty)
 
 
 def trace(k, episodes=10, patterns=LEARNED, max_steps=None):

@@ -43,6 +43,10 @@ class RewardParams:
     max_steps: int = EPISODE_FRAMES  # truncated when this many steps are done
     sdc_gain: float = 20.0        # eq 24
 
+    def combine(self, r_p, r_c, r_m, penalty):
+        """Eq. 22 with these weights, plus r^-: the reward of a step from its terms."""
+        return self.w_p * r_p + self.w_c * r_c + self.w_m * r_m + penalty
+
 
 # (w_p, w_c, w_m) of each reward ablation (Fig. 16)
 REWARD_TERMS = {'pr_cb_ms': (0.7, 0.15, 0.15),   # eq. 22
@@ -135,7 +139,7 @@ class SPRReward:
         r_m = self._r_m[np.minimum(self.miss, last)]
         off_plane = laser == 0
         penalty = off_plane * p.off_plane_penalty
-        reward = p.w_p * r_p + p.w_c * r_c + p.w_m * r_m + penalty
+        reward = p.combine(r_p, r_c, r_m, penalty)
         reduced = np.asarray(overlap_px) > 0
         self.combo = (self.combo + 1) * reduced
         self.miss = (self.miss + 1) * ~reduced
