@@ -1,7 +1,11 @@
 """The PPO runs' critic and policy diagnostics per iteration, beside each other (issue 14).
 
     python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
-        --out results/training/figures_ppo/diagnostics.png [--return] [--tau] [--max-frames N]
+        --out results/training/figures_ppo/diagnostics.png [--return] [--tau] [--max-frames N] \
+        [--skip-restarts]
+
+`--skip-restarts` leaves out the iterations the log marks `restarted` (they hold only the
+episodes a checkpoint's restart cut short: the spikes to 1.0 of the remaining ratio).
 """
 import argparse
 import csv
@@ -25,6 +29,8 @@ def main():
     p.add_argument('--tau', action='store_true', help="add a panel of the tau SDC's policy chose")
     p.add_argument('--max-frames', type=int, default=None,
                    help='plot each run up to this many frames (default: all)')
+    p.add_argument('--skip-restarts', action='store_true',
+                   help="leave out the iterations that began with an episode restart")
     args = p.parse_args()
     panels = PANELS + ((('episode_reward', 'episode return'),) if args.with_return else ())
     panels += (('tau_chosen', 'tau chosen (SDC)'),) if args.tau else ()
@@ -32,7 +38,8 @@ def main():
     for path in args.logs:
         with open(path, newline='') as f:
             rows = [r for r in csv.DictReader(f)
-                    if args.max_frames is None or int(r['frames']) <= args.max_frames]
+                    if (args.max_frames is None or int(r['frames']) <= args.max_frames)
+                    and not (args.skip_restarts and float(r.get('restarted') or 0) != 0)]
         frames = [int(r['frames']) for r in rows]
         label = os.path.basename(os.path.dirname(path))
         for ax, (key, _) in zip(axes, panels):
