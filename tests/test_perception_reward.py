@@ -135,6 +135,19 @@ def test_256_steps_truncate_and_are_kept_apart_from_termination():
     assert s['r_c'] == pytest.approx(math.exp(-5 / (255 + EPS)), rel=1e-15)
 
 
+def test_each_end_says_what_ended_it():
+    reward = SPRReward(3, reward_params(max_steps=41))
+    reward.reset()
+    # env 0 reduces throughout, 1 reduces and then leaves the plane, 2 never reduces
+    for _ in range(40):
+        step = reward.step([10, 10, 10], [1, 1, 0])
+        assert list(step.ended_by()) == ['', '', '']
+    step = reward.step([10, 0, 10], [1, 0, 0])
+    # the 41st step reaches the frame cap for all three; a termination is named before it
+    assert step.truncated.all() and list(step.terminated) == [False, True, True]
+    assert list(step.ended_by()) == ['cap', 'off_plane', 'miss_limit']
+
+
 def test_batched_envs_keep_their_own_counts():
     batch = SPRReward(3)
     batch.reset(tau=np.array([0.5, 1.0, 0.2]))

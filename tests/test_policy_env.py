@@ -150,6 +150,7 @@ def test_same_step_autoreset_returns_the_next_first_frame():
     assert truncated.all() and not terminated.any()
     assert info['_episode'].all() and info['_final_obs'].all()
     assert (info['episode']['l'] == 5).all()
+    assert list(info['episode']['ended_by']) == ['cap', 'cap']
     np.testing.assert_allclose(info['episode']['r'], total, rtol=1e-5)
     assert red_pixels(info['final_obs']).all()             # last frame of the old episode
     assert not red_pixels(obs).any()                       # first frame of the new one
@@ -168,16 +169,18 @@ def test_laser_off_the_board_terminates_with_the_penalty():
     assert terminated[0] and not truncated[0]
     assert reward[0] < 0                                   # r^- = -1 dominates
     assert info['episode']['l'][0] == frame + 1 < 40       # before the miss limit could
+    assert info['episode']['ended_by'][0] == 'off_plane'
 
 
 def test_miss_limit_terminates_and_time_limit_truncates():
     env = SPRVectorEnv(1, seed=0)                          # standing still: misses only
     env.reset()
     for frame in range(1, 42):
-        _, _, terminated, truncated, _ = env.step(zeros(1))
+        _, _, terminated, truncated, info = env.step(zeros(1))
         if terminated[0]:
             break
     assert frame == 41 and terminated[0] and not truncated[0]   # miss > 40
+    assert info['episode']['ended_by'][0] == 'miss_limit'
 
     env = SPRVectorEnv(1, seed=0, max_steps=10)
     env.reset()

@@ -63,6 +63,11 @@ def test_cli_writes_tables_summary_and_figures(evaluated):
         rows = list(csv.DictReader(f))
     assert len(rows) == 2 * 2 * 2
     assert all(float(r['speed']) > 0 for r in rows)
+    assert {r['ended_by'] for r in rows} <= {'cap', 'miss_limit', 'off_plane'}
+    for tau in ('0.0', '1.0'):
+        circle = summary['servo'][tau]['per_pattern']['circle']
+        ends = [circle[f'ended_{end}'] for end in ('cap', 'miss_limit', 'off_plane')]
+        assert sum(ends) == pytest.approx(1.0)
     assert summary['servo']['1.0']['learned_mean_speed'] > 0
     md = (out / 'eval_tables.md').read_text()
     assert '(a) circle' in md and '(a) line' in md and 'cf. paper Table 8' in md
@@ -106,6 +111,8 @@ def test_the_dot_speed_is_its_mean_step_on_the_image():
         assert e.speed > 0.5
     for e in still:
         assert e.speed < 0.05
+        # a dot that stays put reduces nothing after its first frames: the miss limit ends it
+        assert e.ended_by == 'miss_limit' and e.length < 60
 
 
 def test_dot_speed_counts_only_steps_seen_at_both_ends_of_live_episodes():
@@ -143,6 +150,26 @@ def test_runs_merge_so_policies_sit_side_by_side(evaluated, tmp_path):
     assert set(summary['servo']) == {'0.0', '1.0'}
     with open(out / 'remaining_gt_learned_tau0.0.csv') as f:
         assert [r[0] for r in csv.reader(f)][1:] == ['servo', 'servo_again']
+
+
+def test_a_summary_from_before_the_end_reasons_still_merges(evaluated, tmp_path):
+    _, first = evaluated
+    old = json.loads((first / 'eval_summary.json').read_text())
+    for entry in old['servo'].values():
+        for stats in entry['per_pattern'].values():
+            for end in ('cap', 'miss_limit', 'off_plane'):
+                del stats[f'ended_{end}']
+    out = tmp_path / 'older'
+    out.mkdir()
+    (out / 'eval_summary.json').write_text(json.dumps(old))
+    rc = E.main(['--policy', 'servo', '--name', 'servo_new', '--patterns', 'circle',
+                 '--episodes', '1', '--tau', '0', '--out', str(out), '--no-progress'])
+    assert rc == 0
+    with open(out / 'eval_per_pattern.csv') as f:
+        rows = {(r['policy'], r['tau'], r['pattern']): r for r in csv.DictReader(f)}
+    assert rows[('servo', '0.0', 'circle')]['ended_cap'] == ''
+    assert rows[('servo_new', '0.0', 'circle')]['ended_cap'] != ''
+    assert '| — |' in (out / 'eval_tables.md').read_text()
 
 
 def test_paper_table_layout_with_an_empty_path():

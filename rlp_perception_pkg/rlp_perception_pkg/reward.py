@@ -91,8 +91,16 @@ class RewardStep:
     reduced: np.ndarray     # bool: at least one pattern pixel under the new laser
     combo: np.ndarray       # counts after this step
     miss: np.ndarray
-    terminated: np.ndarray  # bool
-    truncated: np.ndarray   # bool
+    terminated: np.ndarray  # bool: off_plane | missed_out
+    truncated: np.ndarray   # bool: the frame limit (max_steps) is reached
+    off_plane: np.ndarray   # bool: the laser is not on the plane
+    missed_out: np.ndarray  # bool: more than miss_limit steps running without reduction
+
+    def ended_by(self):
+        """(N,) why each episode ends at this step: 'off_plane', 'miss_limit', 'cap' (the
+        frame limit; a termination in the same step counts first) or '' where it goes on."""
+        return np.select([self.off_plane, self.missed_out, self.truncated],
+                         ['off_plane', 'miss_limit', 'cap'], '')
 
 
 class SPRReward:
@@ -144,7 +152,8 @@ class SPRReward:
         self.combo = (self.combo + 1) * reduced
         self.miss = (self.miss + 1) * ~reduced
         self.steps = self.steps + 1
-        terminated = off_plane | (self.miss > p.miss_limit)
+        missed_out = self.miss > p.miss_limit
+        terminated = off_plane | missed_out
         truncated = self.steps >= p.max_steps
         return RewardStep(reward, e, r_p, r_c, r_m, penalty, reduced, self.combo, self.miss,
-                          terminated, truncated)
+                          terminated, truncated, off_plane, missed_out)

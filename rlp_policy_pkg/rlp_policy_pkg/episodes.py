@@ -6,7 +6,8 @@
 Every job runs deterministically from its scene seed, so every policy meets the same scenes.
 Per episode: the remaining ratio lambda (paper eq. 25) from the PRR image and from ground
 truth, the Hausdorff distance in pixels between the initial pattern's pixels and the
-laser centroids of the path (inf for an empty path), and the dot's speed on the image.
+laser centroids of the path (inf for an empty path), the dot's speed on the image, and why
+the episode ended.
 """
 import math
 import zlib
@@ -41,6 +42,10 @@ class Episode:
     # px a frame: the dot's mean step on the image over the frames it is seen in and in the
     # one before (NaN if never); at 256 frames an episode, what can be covered at all
     speed: float = math.nan
+    # why it ended: 'cap' (all 256 frames), 'miss_limit' (more than 40 frames running with no
+    # pattern under the dot: it strayed, or nothing is left), 'off_plane' (the dot left the
+    # plane); '' where unknown (the demo)
+    ended_by: str = ''
 
 
 class DotSpeed:
@@ -112,6 +117,7 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
     length = np.zeros(n, int)
     reward = np.zeros(n)
     remaining = {'gt': np.ones(n), 'prr': np.ones(n)}
+    ended_by = np.full(n, '', object)
     last_pixel = np.full((n, 2), np.nan)
     speed = DotSpeed(n)
 
@@ -139,6 +145,7 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
         ended = live & (terminated | truncated)
         remaining['gt'][ended] = info['remaining_gt'][ended]
         remaining['prr'][ended] = info['remaining_prr'][ended]
+        ended_by[ended] = info['episode']['ended_by'][ended]
         done |= ended
         if progress is not None and ended.any():
             progress.update(int(ended.sum()))
@@ -154,5 +161,5 @@ def _run_chunk(env, policy, chunk, tau, keep_images, progress):
             hausdorff_distance(mask_points(pattern_mask[i]), path), int(length[i]),
             float(reward[i]), path if keep else None, first[i] if keep else None,
             obs[i].transpose(1, 2, 0).copy() if keep else None,
-            speed=float(speeds[i])))
+            speed=float(speeds[i]), ended_by=str(ended_by[i])))
     return out

@@ -31,8 +31,18 @@ def per_pattern(episodes):
             hausdorff_inf_episodes=sum(not math.isfinite(h) for h in hd),
             length=float(np.mean([e.length for e in eps])),
             reward=float(np.mean([e.reward for e in eps])),
-            speed=_finite_mean([e.speed for e in eps], empty=math.nan))
+            speed=_finite_mean([e.speed for e in eps], empty=math.nan),
+            **{f'ended_{end}': _share(eps, end) for end in ENDS})
     return stats
+
+
+ENDS = ('cap', 'miss_limit', 'off_plane')
+
+
+def _share(eps, end):
+    """The fraction of the episodes that ended by `end` (NaN where none says why)."""
+    known = [e.ended_by for e in eps if e.ended_by]
+    return known.count(end) / len(known) if known else math.nan
 
 
 def summary(stats):
@@ -47,8 +57,9 @@ def summary(stats):
             for group, learned in (('learned', True), ('unlearned', False)):
                 rows = [s for s in pats.values() if s['learned'] == learned]
                 entry[f'{group}_patterns'] = len(rows)
-                for key in ('remaining_gt', 'remaining_prr', 'hausdorff', 'speed'):
-                    vals = [s[key] for s in rows if s[key] is not None]
+                for key in ('remaining_gt', 'remaining_prr', 'hausdorff', 'speed',
+                            *(f'ended_{end}' for end in ENDS)):
+                    vals = [s[key] for s in rows if s.get(key) is not None]
                     entry[f'{group}_mean_{key}'] = float(np.mean(vals)) if vals else None
             entry['episodes_per_pattern'] = max((s['episodes'] for s in pats.values()),
                                                 default=0)

@@ -84,18 +84,19 @@ def write_tables(stats, out_dir):
     with open(path, 'w') as f:
         f.write('\n'.join(lines))
     with open(os.path.join(out_dir, 'eval_per_pattern.csv'), 'w', newline='') as f:
-        keys = list(next(iter(stats.values())).keys())
+        # every key any run has (runs merged from an older evaluation lack the newer ones)
+        keys = list(dict.fromkeys(k for s in stats.values() for k in s))
         w = csv.writer(f)
         w.writerow(['policy', 'tau', 'pattern'] + keys)
         for (policy, tau, pattern), s in sorted(stats.items(), key=lambda kv: kv[0][:2]):
-            w.writerow([policy, f'{tau:.1f}', pattern] + [s[k] for k in keys])
+            w.writerow([policy, f'{tau:.1f}', pattern] + [s.get(k, '') for k in keys])
     return path
 
 
 def _per_pattern_md(stats, tau):
     """One row per pattern: remaining GT / PRR and Hausdorff of every policy."""
     policies = sorted({k[0] for k in stats if k[1] == tau})
-    metrics = ('λ GT', 'λ PRR', 'Hausdorff', 'dot px/frame')
+    metrics = ('λ GT', 'λ PRR', 'Hausdorff', 'dot px/frame', 'ended by miss limit')
     header = ['pattern'] + [f'{p} {m}' for p in policies for m in metrics]
     lines = [f'### Per pattern (mean ± std over episodes), tau = {tau:.1f}', '', _md_row(header),
              _md_row(['---'] * len(header))]
@@ -108,9 +109,15 @@ def _per_pattern_md(stats, tau):
                 continue
             cells += [f"{s['remaining_gt']:.3f} ± {s['remaining_gt_std']:.3f}",
                       f"{s['remaining_prr']:.3f} ± {s['remaining_prr_std']:.3f}",
-                      fmt_value(s['hausdorff'], 'hausdorff'), f"{s.get('speed', math.nan):.2f}"]
+                      fmt_value(s['hausdorff'], 'hausdorff'), f"{s.get('speed', math.nan):.2f}",
+                      _percent(s.get('ended_miss_limit'))]
         lines.append(_md_row(cells))
     return lines + ['']
+
+
+def _percent(share):
+    """A share as a whole percent; '—' where the episodes do not say how they ended."""
+    return '—' if share is None or not math.isfinite(share) else f'{share:.0%}'
 
 
 def _md_row(cells):
@@ -118,7 +125,7 @@ def _md_row(cells):
 
 
 EPISODE_FIELDS = ['policy', 'tau', 'pattern', 'learned', 'episode', 'seed', 'remaining_gt',
-                  'remaining_prr', 'hausdorff', 'length', 'reward', 'speed']
+                  'remaining_prr', 'hausdorff', 'length', 'reward', 'speed', 'ended_by']
 
 
 def write_episodes_csv(episodes, path):

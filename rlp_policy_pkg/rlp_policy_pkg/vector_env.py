@@ -23,7 +23,8 @@ Autoreset happens in the same step (as Gymnasium's SAME_STEP mode): when an epis
 the returned observation already starts the next one; info['final_obs'] and
 info['final_state'] hold the last ones of the ended episode (rows marked by '_final_obs'),
 info['episode'] its return 'r', length 'l' (frames, the tau step not counted), final
-remaining ratios and tau (rows marked by '_episode'). With autoreset=False an ended env
+remaining ratios, tau and 'ended_by' ('off_plane', 'miss_limit' or 'cap'; rows marked by
+'_episode'). With autoreset=False an ended env
 stays as it ended (its later steps change nothing and return reward 0) until reset().
 
 Every step's info also has: 'state' (N, 25) float32 privileged state for the critic (zeros
@@ -179,7 +180,7 @@ class SPRVectorEnv:
         self._length += run
 
         done = terminated | truncated
-        info_final = self._final_info(done)
+        info_final = self._final_info(done, np.where(done, rew.ended_by(), ''))
         # Tau steps: the tau action draws the scene of the episode about to begin.
         tau = sigmoid(a[tau_ids, 3])
         for k, i in enumerate(tau_ids):
@@ -275,7 +276,7 @@ class SPRVectorEnv:
             info['next_pixel'] = nearest_pixels(self.prr.pattern, self._laser_pixel)
         return info
 
-    def _final_info(self, done):
+    def _final_info(self, done, ended_by):
         """What the ended episodes leave, taken before autoreset overwrites it."""
         return {
             'final_obs': self._obs.copy(),
@@ -288,6 +289,7 @@ class SPRVectorEnv:
                 'remaining_gt': self._remaining_gt.astype(np.float32),
                 'tau': self.episode_tau.astype(np.float32),
                 'pattern': self.episode_pattern.copy(),
+                'ended_by': ended_by,
             },
             '_episode': done.copy(),
         }
