@@ -24,8 +24,8 @@ the returned observation already starts the next one; info['final_obs'] and
 info['final_state'] hold the last ones of the ended episode (rows marked by '_final_obs'),
 info['episode'] its return 'r', length 'l' (frames, the tau step not counted), final
 remaining ratios, tau and 'ended_by' ('off_plane', 'miss_limit' or 'cap'; rows marked by
-'_episode'). With autoreset=False an ended env
-stays as it ended (its later steps change nothing and return reward 0) until reset().
+'_episode'). With autoreset=False an ended env stays as it ended (its later steps change
+nothing and return reward 0) until reset().
 
 Every step's info also has: 'state' (N, 25) float32 privileged state for the critic (zeros
 at a tau step), 'tau' (N,) the current episode's tau (0 at a tau step), 'tau_step' (N,),
