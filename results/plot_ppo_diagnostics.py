@@ -15,6 +15,8 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
+from frames_to_reach import without_restarts  # noqa: E402
+
 PANELS = (('remaining_gt', 'training remaining ratio'),
           ('explained_variance', 'explained variance of Q'), ('approx_kl', 'approx. KL per update'),
           ('action_std', 'action sigma'), ('episode_length', 'episode length (frames)'))
@@ -38,8 +40,9 @@ def main():
     for path in args.logs:
         with open(path, newline='') as f:
             rows = [r for r in csv.DictReader(f)
-                    if (args.max_frames is None or int(r['frames']) <= args.max_frames)
-                    and not (args.skip_restarts and float(r.get('restarted') or 0) != 0)]
+                    if args.max_frames is None or int(r['frames']) <= args.max_frames]
+        if args.skip_restarts:
+            rows = without_restarts(path, rows)
         frames = [int(r['frames']) for r in rows]
         label = os.path.basename(os.path.dirname(path))
         for ax, (key, _) in zip(axes, panels):
