@@ -2,10 +2,13 @@
 
     python results/plot_ppo_diagnostics.py results/training/ppo_*/progress.csv \
         --out results/training/figures_ppo/diagnostics.png [--return] [--tau] [--max-frames N] \
-        [--skip-restarts]
+        [--skip-restarts] [--smooth K]
 
 `--skip-restarts` leaves out the iterations the log marks `restarted` (they hold only the
 episodes a checkpoint's restart cut short: the spikes to 1.0 of the remaining ratio).
+`--smooth K` plots each panel's trailing mean over K iterations (long runs are unreadable raw).
+A log named other than progress.csv is labelled with its folder and its name
+(`ppo_ere_long/progress_kl01`), so two logs of one folder can be told apart.
 """
 import argparse
 import csv
@@ -16,10 +19,17 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
 from frames_to_reach import without_restarts  # noqa: E402
+from training_log import trailing_mean  # noqa: E402
 
 PANELS = (('remaining_gt', 'training remaining ratio'),
           ('explained_variance', 'explained variance of Q'), ('approx_kl', 'approx. KL per update'),
           ('action_std', 'action sigma'), ('episode_length', 'episode length (frames)'))
+
+
+def log_label(path):
+    folder = os.path.basename(os.path.dirname(os.path.abspath(path)))
+    stem = os.path.splitext(os.path.basename(path))[0]
+    return folder if stem == 'progress' else f'{folder}/{stem}'
 
 
 def main():
@@ -33,6 +43,8 @@ def main():
                    help='plot each run up to this many frames (default: all)')
     p.add_argument('--skip-restarts', action='store_true',
                    help="leave out the iterations that began with an episode restart")
+    p.add_argument('--smooth', type=int, default=1, metavar='K',
+                   help='plot the trailing mean over K iterations (default 1: raw)')
     args = p.parse_args()
     panels = PANELS + ((('episode_reward', 'episode return'),) if args.with_return else ())
     panels += (('tau_chosen', 'tau chosen (SDC)'),) if args.tau else ()
@@ -44,9 +56,10 @@ def main():
         if args.skip_restarts:
             rows = without_restarts(path, rows)
         frames = [int(r['frames']) for r in rows]
-        label = os.path.basename(os.path.dirname(path))
+        label = log_label(path)
         for ax, (key, _) in zip(axes, panels):
-            ax.plot(frames, [float(r[key]) for r in rows], label=label, linewidth=1)
+            ax.plot(frames, trailing_mean([float(r[key]) for r in rows], args.smooth),
+                    label=label, linewidth=1)
     for ax, (_, title) in zip(axes, panels):
         ax.set_ylabel(title, fontsize=8)
         ax.grid(alpha=0.3)

@@ -16,7 +16,14 @@ def training_rows(run):
 
 
 def trailing_mean(y, k=10):
-    """The mean of each point and the k - 1 before it (no padding at the ends)."""
-    c = np.cumsum(np.insert(np.asarray(y, float), 0, 0.0))
-    n = np.minimum(np.arange(1, len(y) + 1), k)
-    return (c[1:] - c[np.arange(1, len(y) + 1) - n]) / n
+    """The mean of each point and the k - 1 before it (no padding at the ends), over the finite
+    ones: an iteration in which no episode ended logs NaN, which must not blank the rest of
+    the curve. NaN where a window holds no finite point."""
+    y = np.asarray(y, float)
+    finite = np.isfinite(y)
+    c = np.cumsum(np.insert(np.where(finite, y, 0.0), 0, 0.0))
+    m = np.cumsum(np.insert(finite.astype(float), 0, 0.0))
+    start = np.arange(len(y)) + 1 - np.minimum(np.arange(1, len(y) + 1), k)
+    counts = m[1:] - m[start]
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.where(counts > 0, (c[1:] - c[start]) / counts, np.nan)

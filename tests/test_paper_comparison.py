@@ -96,3 +96,17 @@ def test_the_papers_fixed_scene_eie_row_stands_only_under_the_curricula(tmp_path
     assert [line for line in networks if line.startswith('| paper')] == []
     assert [line.split(' | ')[0] for line in curricula if line.startswith('| paper')] == \
         ['| paper: EIE, its own fixed scene']
+
+
+def test_the_curves_trailing_mean_skips_iterations_without_an_ended_episode():
+    sys.path.insert(0, str(REPO / 'results'))
+    try:
+        from training_log import trailing_mean
+    finally:
+        sys.path.pop(0)
+    nan = float('nan')
+    means = trailing_mean([1.0, nan, 3.0, 5.0, nan, nan, nan], k=3)
+    # each window's finite points only; a NaN must not blank the curve after it
+    assert list(means[:5]) == [1.0, 1.0, 2.0, 4.0, 4.0]
+    assert means[5] == 5.0 and str(means[6]) == 'nan'
+    assert list(trailing_mean([2.0, 4.0, 6.0], k=2)) == [2.0, 3.0, 5.0]
