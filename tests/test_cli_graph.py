@@ -153,8 +153,10 @@ def test_topic_hz_reports_the_talker_rate(ros2_process, chatter_env):
     stats = hz.wait_for_line(r'^\tmin: ', timeout=5, start=index)
     assert re.fullmatch(r'\tmin: \d+\.\d{3}s max: \d+\.\d{3}s std dev: \d+\.\d{5}s window: \d+',
                         stats), stats
-    rate = float(rate_line.split(':')[1])
-    assert 5.0 < rate < 15.0, rate_line
+    # the rate itself is the window's arithmetic (test_cli_topic_hz.py); here only that the live
+    # messages reached it, since a loaded machine may run the talker's timer late
+    assert float(rate_line.split(':')[1]) > 0, rate_line
+    assert int(stats.rsplit(' ', 1)[1]) >= 1, stats
     hz.send_signal(signal.SIGINT)
     assert hz.wait(timeout=10) == 0
 
