@@ -37,12 +37,12 @@ def telemetry(link, timeout, predicate=lambda t: True):
     return frame.message if frame else None
 
 
-def drive(link, targets, laser, seconds, period=0.02):
-    """Sends joint targets, then LASER, every `period` s for `seconds` (as driver_node does);
-    returns the telemetry received meanwhile."""
+def drive(link, targets, laser, seconds, period=0.02, until=None):
+    """Sends joint targets, then LASER, every `period` s for `seconds` (as driver_node does), or
+    until the telemetry satisfies `until`; returns the telemetry received meanwhile."""
     seen = []
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    while time.monotonic() < end and not (until and seen and until(seen[-1])):
         link.send(P.JointTargets(targets))
         link.send(P.Laser(laser))
         next_send = time.monotonic() + period
@@ -70,14 +70,16 @@ def test_boots_safe(link):
 
 def test_commands_reach_the_board_and_telemetry_comes_back(link):
     link.handshake()
-    seen = drive(link, [0.4, -0.2], True, 1.0)
+    at_target = lambda t: t.positions == pytest.approx([0.4, -0.2], abs=1e-3)  # noqa: E731
+    seen = drive(link, [0.4, -0.2], True, 10.0, until=at_target)  # about 0.15 s at 3 rad/s
     last = seen[-1]
+    assert at_target(last), last.positions
     assert last.laser and not last.faults & P.FAULT_WATCHDOG
-    assert last.positions == pytest.approx([0.4, -0.2], abs=1e-3)
     assert len(last.velocities) == 2
-    # At least 50 Hz, by the board's own clock.
-    span_s = (seen[-1].time_ms - seen[0].time_ms) / 1000
-    assert (len(seen) - 1) / span_s >= 49
+    # The board's clock runs forward in its telemetry. (That it sends at 50 Hz is test_board.c's,
+    # on a virtual clock: the emulator is a process on a shared machine, which may run it late.)
+    stamps = [t.time_ms for t in seen]
+    assert len(stamps) >= 2 and stamps == sorted(stamps) and stamps[-1] > stamps[0]
     assert last.crc_errors == last.framing_errors == last.seq_gaps == last.rejected == 0
 
 
