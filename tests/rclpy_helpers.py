@@ -16,13 +16,6 @@ def spin_until(executor, predicate, timeout=10.0):
         executor.spin_once(timeout_sec=0.05)
 
 
-def spin_for(executor, seconds):
-    """Spin for a fixed span: only for asserting that something does *not* happen."""
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-
-
 @pytest.fixture
 def context():
     ctx = Context()
