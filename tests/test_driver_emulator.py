@@ -156,6 +156,12 @@ def test_a_nan_target_switches_the_laser_off_at_once(link):
     # The first telemetry after the NaN frame's arrival shows the laser off, long before a trip.
     t = telemetry(link, 1.0, lambda t: t.time_ms >= reply.message.time_ms)
     assert not t.laser and t.watchdog_trips == 0
+    # LASER on before a valid target follows is refused, even within the watchdog period of
+    # the last valid one; a valid target arms it again.
+    seq = link.send(P.Laser(True))
+    err = link.wait_for(lambda f: f.type == P.ERROR and f.message.about_seq == seq, 1.0)
+    assert err is not None and err.message.code == P.ERR_NOT_ARMED
+    assert drive(link, [0.1, 0.1], True, 5.0, until=lambda t: t.laser)[-1].laser
 
 
 def test_laser_stays_off_until_a_fresh_laser_command(link):

@@ -35,7 +35,7 @@ ERR_BAD_VERSION = 1
 ERR_UNKNOWN_TYPE = 2
 ERR_BAD_LENGTH = 3
 ERR_BAD_VALUE = 4
-ERR_NOT_ARMED = 5          # LASER on without a valid JOINT_TARGETS within the watchdog
+ERR_NOT_ARMED = 5          # LASER on with no valid JOINT_TARGETS within the watchdog or since a bad frame
 ERROR_NAMES = {ERR_BAD_VERSION: 'bad version', ERR_UNKNOWN_TYPE: 'unknown type',
                ERR_BAD_LENGTH: 'bad length', ERR_BAD_VALUE: 'bad value',
                ERR_NOT_ARMED: 'laser not armed'}

@@ -103,16 +103,24 @@ static void accept_command(rlp_board *b, const rlp_frame *f, int feed)
     if (feed) {
         b->last_command_ms = b->now_ms;
         b->watchdog_tripped = 0;
+        b->armed = 1;
         b->faults &= (uint16_t)~RLP_FAULT_WATCHDOG;
     }
     b->faults &= (uint16_t)~RLP_FAULT_REJECTED;
     b->ack_seq = f->seq;
 }
 
-/* A bad joint command is a reason to stop: the beam goes off at once. */
-static void reject_joint_targets(rlp_board *b, const rlp_frame *f, uint8_t code, uint8_t detail)
+/* A bad command is a reason to stop: the beam goes off at once, and LASER on is refused
+ * until a valid JOINT_TARGETS follows (the watchdog alone would allow it for up to 200 ms). */
+static void disarm(rlp_board *b)
 {
     set_laser(b, 0);
+    b->armed = 0;
+}
+
+static void reject_joint_targets(rlp_board *b, const rlp_frame *f, uint8_t code, uint8_t detail)
+{
+    disarm(b);
     send_error(b, code, f, detail);
 }
 
@@ -157,12 +165,12 @@ static void on_laser(rlp_board *b, const rlp_frame *f)
         return;
     }
     if (on > 1) {
-        set_laser(b, 0);
+        disarm(b);
         send_error(b, RLP_ERR_BAD_VALUE, f, 0xFF);
         return;
     }
     /* LASER never feeds the watchdog: on is honoured only while joint targets are fresh. */
-    if (on && b->watchdog_tripped) {
+    if (on && (b->watchdog_tripped || !b->armed)) {
         send_error(b, RLP_ERR_NOT_ARMED, f, 0);
         return;
     }
@@ -248,7 +256,7 @@ void rlp_board_tick(rlp_board *b, uint32_t now_ms)
         b->watchdog_tripped = 1;
         b->watchdog_trips++;
         b->faults |= RLP_FAULT_WATCHDOG;
-        set_laser(b, 0);
+        disarm(b);
         hold(b);
         send_telemetry(b);
     }

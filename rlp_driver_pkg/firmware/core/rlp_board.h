@@ -52,6 +52,7 @@ typedef struct {
     float setpoint_vel[RLP_MAX_JOINTS];
     int laser_on;
     int watchdog_tripped;
+    int armed;              /* a valid JOINT_TARGETS since boot, the last trip and the last bad command */
     uint16_t faults;
 
     uint32_t now_ms, last_command_ms, last_tick_ms, next_telemetry_ms;

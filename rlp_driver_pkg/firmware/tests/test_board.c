@@ -245,9 +245,25 @@ static void test_bad_joint_targets_switch_the_laser_off(void)
     CHECK(io_state.laser == 1);
     send_raw(RLP_JOINT_TARGETS, three, 3);             /* malformed: off too */
     CHECK(io_state.laser == 0);
-    /* And NaN targets never feed the watchdog: the laser cannot be relit by them. */
+    /* Off until a valid target follows: LASER on right after a bad one is refused, though
+     * the last valid target is still within the watchdog period. */
+    run_ms(50);
+    send_laser(1);
+    CHECK(io_state.laser == 0 && io_state.error.code == RLP_ERR_NOT_ARMED);
+    run_ms(100);
+    CHECK(io_state.laser == 0);
+    send_targets(0.1f, 0.1f);
+    send_laser(1);
+    CHECK(io_state.laser == 1);
+    /* A LASER value other than 0 or 1 disarms it the same way. */
+    send_raw(RLP_LASER, (const uint8_t *)"\x02", 1);
+    CHECK(io_state.laser == 0);
+    send_laser(1);
+    CHECK(io_state.laser == 0 && io_state.error.code == RLP_ERR_NOT_ARMED);
+    /* And NaN targets never feed the watchdog or arm it: the laser cannot be relit by them. */
     send_targets(NAN, NAN);
     send_laser(1);
+    CHECK(io_state.laser == 0);
     run_ms(250);
     send_targets(NAN, NAN);
     send_laser(1);
