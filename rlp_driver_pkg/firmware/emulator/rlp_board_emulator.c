@@ -282,7 +282,7 @@ int main(int argc, char **argv)
         poll(&pfd, 1, 1);
 
         t = now_s();
-        ms = (uint32_t)((t - start) * 1000.0);
+        ms = (uint32_t)(uint64_t)((t - start) * 1000.0);   /* wraps as a board's millis() does */
         e.now_ms = ms;
         /* 10 bits per byte on an 8N1 line. */
         line_bytes = baud > 0 ? (t - last) * (double)baud / 10.0 : 1e9;
