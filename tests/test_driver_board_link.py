@@ -86,7 +86,7 @@ def test_connect_and_handshake(conn):
     poll_until(conn, lambda: conn.state == UP)
     assert conn.status == 'connected' and conn.counts['reconnects'] == 1
     assert conn.hello.protocol_version == P.PROTOCOL_VERSION and conn.hello.joint_count == 2
-    assert ('info', f'board on {conn.link.port}: protocol 1, firmware 1.1.0, 2 joints, '
+    assert ('info', f'board on {conn.link.port}: protocol 1, firmware 1.1.1, 2 joints, '
             'telemetry every 20 ms') in conn.log.lines
     seen = poll_until(conn, lambda: conn.telemetry is not None)
     assert seen and seen[-1] is conn.telemetry

@@ -125,7 +125,7 @@ def test_diagnostics_report_link_versions_and_counters(context, executor, board)
 
     spin_until(executor, up_with_values, timeout=5.0)
     values = up_with_values()
-    assert values['firmware_version'] == '1.1.0' and values['board_protocol_version'] == '1'
+    assert values['firmware_version'] == '1.1.1' and values['board_protocol_version'] == '1'
     for key in ('host_crc_errors', 'host_framing_errors', 'board_framing_errors', 'board_seq_gaps',
                 'watchdog_trips', 'reconnects', 'rejected_commands', 'host_watchdog_trips',
                 'laser_resends', 'laser_mismatch_faults', 'bad_telemetry', 'laser_wanted'):

@@ -17,7 +17,7 @@ extern "C" {
 
 #define RLP_FIRMWARE_MAJOR 1
 #define RLP_FIRMWARE_MINOR 1
-#define RLP_FIRMWARE_PATCH 0
+#define RLP_FIRMWARE_PATCH 1
 
 typedef struct {
     void *ctx;
