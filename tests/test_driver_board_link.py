@@ -102,6 +102,24 @@ def test_commands_move_the_joints_and_light_the_laser_once_linked(conn):
     assert conn.values(time.monotonic())['link'] == 'up'
 
 
+def test_a_command_stamped_a_watchdog_period_or_more_from_now_is_stale(conn):
+    poll_until(conn, lambda: conn.state == UP)
+    names = list(K.JOINT_NAMES)
+    now = time.monotonic()
+    conn.command(names, [0.0, 0.0], now, age_s=0.199)           # within the period: a command
+    conn.request_laser(True, now)
+    assert conn.gate.wanted(now) and conn.gate.sent is True
+    for age_s in (0.2, -0.2, 3.0):                              # stale: refused, the laser off
+        conn.command(names, [0.0, 0.0], now, age_s=age_s)
+        assert conn.gate.sent is False and not conn.gate.wanted(now)
+        conn.command(names, [0.0, 0.0], now)                    # unstamped: by its arrival
+        assert not conn.gate.wanted(now)                        # off until a new request
+        conn.request_laser(True, now)
+        assert conn.gate.wanted(now)
+    assert conn.counts['stale_commands'] == 3 and conn.counts['rejected_commands'] == 0
+    assert sum('stale, laser off' in line for _, line in conn.log.lines) == 3
+
+
 def test_a_board_of_another_protocol_version_is_refused_and_retried_late():
     peer = ScriptedBoard(version=2)
     c = connection(peer.port)

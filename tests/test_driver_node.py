@@ -15,6 +15,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
@@ -56,9 +57,14 @@ class Probe:
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
         self.cmd_pub = self.node.create_publisher(JointState, '/rlp/joint_command', 10)
         self.laser_pub = self.node.create_publisher(Bool, '/rlp/laser', 10)
+        self.stamp_offset_s = None      # None: commands unstamped, as `ros2 topic pub` sends them
 
     def command(self, positions, names=NAMES):
-        self.cmd_pub.publish(JointState(name=list(names), position=[float(v) for v in positions]))
+        msg = JointState(name=list(names), position=[float(v) for v in positions])
+        if self.stamp_offset_s is not None:
+            now = self.node.get_clock().now().nanoseconds
+            msg.header.stamp = Time(nanoseconds=now + round(self.stamp_offset_s * 1e9)).to_msg()
+        self.cmd_pub.publish(msg)
 
     def laser(self, on):
         self.laser_pub.publish(Bool(data=on))
@@ -219,6 +225,27 @@ def test_a_nan_command_mid_episode_switches_the_board_laser_off_at_once(context,
     assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
     probe.spin_commanding(lambda: not watched_board.laser, 5.0, [math.nan, 0.0], laser=True)
     assert driver.board.gate.trips == 0              # off because of the bad command, not a watchdog
+
+
+def test_a_stale_command_switches_the_board_laser_off_and_a_fresh_one_lights_it(context, executor, watched_board):
+    """A command stamped more than the watchdog period ago (a queue replayed after a stall) or
+    ahead (another clock) is refused like a bad one; one stamped now is a command."""
+    probe = Probe(context, executor)
+    driver = start_driver(context, executor, watched_board.port)
+    wait_linked(probe, driver)
+    probe.stamp_offset_s = 0.0
+    light_up(probe, driver, watched_board)
+    assert driver.board.counts['stale_commands'] == 0
+    for offset_s in (-1.0, +1.0):
+        probe.stamp_offset_s = offset_s
+        before = driver.board.counts['stale_commands']
+        # The first stale command's callback has sent LASER off before it returns.
+        probe.spin_commanding(lambda: driver.board.counts['stale_commands'] > before, 5.0, [0.0, 0.0], laser=True)
+        assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
+        probe.spin_commanding(lambda: not watched_board.laser, 5.0, [0.0, 0.0], laser=True)
+        assert driver.board.gate.trips == 0          # off because of the stamp, not a watchdog
+        probe.stamp_offset_s = 0.0
+        light_up(probe, driver, watched_board)
 
 
 def test_nan_telemetry_is_dropped_and_counted(context, executor):

@@ -43,20 +43,30 @@ class BoardConnection:
         self.hello_attempts = 0
         self.hello_sent_at = -math.inf
         self.last_rx = -math.inf
-        self.counts = {'reconnects': 0, 'rejected_commands': 0, 'clamped_commands': 0,
-                       'withheld_commands': 0, 'board_errors': 0, 'bad_telemetry': 0,
-                       'open_failures': 0}
+        self.counts = {'reconnects': 0, 'rejected_commands': 0, 'stale_commands': 0,
+                       'clamped_commands': 0, 'withheld_commands': 0, 'board_errors': 0,
+                       'bad_telemetry': 0, 'open_failures': 0}
 
     # ---- commands ----------------------------------------------------------------------
-    def command(self, names, positions, now):
-        """A joint command: checked, clamped to our and the board's limits, then sent."""
+    def command(self, names, positions, now, age_s=None):
+        """A joint command: checked, clamped to our and the board's limits, then sent.
+
+        age_s: how old the command's stamp is by the node's clock (None: unstamped, judged by
+        its arrival). One a watchdog period old or more, or stamped that far ahead, is stale:
+        it waited in a queue (a stalled executor replays its queue at once) or comes from
+        another clock, and it switches the laser off as a bad command does."""
+        if age_s is not None and not abs(age_s) < self.gate.watchdog_s:
+            self.counts['stale_commands'] += 1
+            self.log.warning(f'joint command stamped {-age_s * 1000:+.0f} ms from now, a watchdog period or more: '
+                             'stale, laser off', throttle_duration_sec=LOG_PERIOD_S)
+            self._refuse(now)
+            return
         try:
             targets, clamped = joint_targets(names, positions, self.joint_names, self._limits())
         except BadCommand as e:
             self.counts['rejected_commands'] += 1
             self.log.warning(f'joint command rejected, laser off: {e}', throttle_duration_sec=LOG_PERIOD_S)
-            self.gate.reject()
-            self._update_laser(now)
+            self._refuse(now)
             return
         if clamped:
             self.counts['clamped_commands'] += 1
@@ -66,6 +76,10 @@ class BoardConnection:
             self.log.warning(f'joint command withheld: {self.gate.fault}', throttle_duration_sec=LOG_PERIOD_S)
         elif self._send(P.JointTargets(targets), now):
             self.gate.command(now)
+        self._update_laser(now)
+
+    def _refuse(self, now):
+        self.gate.reject()
         self._update_laser(now)
 
     def request_laser(self, on, now):

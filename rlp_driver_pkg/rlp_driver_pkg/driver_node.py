@@ -1,6 +1,7 @@
 """driver_node: the ROS side of the pan-tilt board.
 
     /rlp/joint_command (sensor_msgs/JointState) --> JOINT_TARGETS --> board
+        (one stamped a watchdog period or more from the node's clock is stale: laser off)
     /rlp/laser (std_msgs/Bool)                  --> LASER         --> board
     /joint_states (sensor_msgs/JointState)      <-- TELEMETRY     <-- board
     /diagnostics (diagnostic_msgs/DiagnosticArray): link, versions, error counters, watchdog
@@ -27,6 +28,7 @@ from rlp_description import topics as T
 from rlp_description.commands import WATCHDOG_S
 from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS
+from rlp_description.stamps import stamp_ns
 
 from .board_link import BoardConnection
 from .serial_link import BoardLink
@@ -70,7 +72,9 @@ class DriverNode(Node):
         self.get_logger().info(f'driving the board on {self.port} at {self.baud} baud')
 
     def on_joint_command(self, msg):
-        self.board.command(list(msg.name), list(msg.position), time.monotonic())
+        stamp = stamp_ns(msg.header.stamp)
+        age_s = (self.get_clock().now().nanoseconds - stamp) / 1e9 if stamp else None
+        self.board.command(list(msg.name), list(msg.position), time.monotonic(), age_s=age_s)
 
     def on_laser(self, msg):
         self.board.request_laser(bool(msg.data), time.monotonic())
