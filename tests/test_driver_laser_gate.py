@@ -68,6 +68,22 @@ def test_commands_alone_do_not_relight_after_a_trip():
     assert gate.step(1.5) is True
 
 
+def test_a_request_that_no_command_follows_within_a_period_lapses():
+    gate = LaserGate()
+    gate.request(True, 1.0)
+    assert gate.step(1.0) is False                      # no fresh command: off
+    gate.command(1.199)                                 # within the period: it lights
+    assert gate.step(1.199) is True and gate.trips == 0
+    gate = LaserGate()
+    gate.request(True, 1.0)
+    gate.step(1.0)
+    assert gate.step(1.2 + 1e-9) is None and not gate.requested     # lapsed, not a trip
+    gate.command(1.21)                                  # a command after it: still off
+    assert gate.step(1.21) is None and not gate.wanted(1.21) and gate.trips == 0
+    gate.request(True, 1.25)                            # until a new request
+    assert gate.step(1.25) is True
+
+
 def test_a_rejected_command_switches_it_off_at_once():
     gate = LaserGate()
     lit_episode(gate, 0.5)

@@ -69,7 +69,7 @@ class Probe:
     def laser(self, on):
         self.laser_pub.publish(Bool(data=on))
 
-    def spin_commanding(self, predicate, timeout, positions, laser=None, period=0.05):
+    def spin_commanding(self, predicate, timeout, positions, laser=None, period=0.05, names=NAMES):
         """Spins, commanding at 20 Hz as policy_node does, until predicate() or the deadline.
         positions None: no joint command, only /rlp/laser."""
         deadline = time.monotonic() + timeout
@@ -80,7 +80,7 @@ class Probe:
                 pytest.fail(f'condition not reached within {timeout} s')
             if now >= next_send:
                 if positions is not None:
-                    self.command(positions)
+                    self.command(positions, names)
                 if laser is not None:
                     self.laser(laser)
                 next_send = now + period
@@ -215,15 +215,19 @@ def test_laser_topic_alone_or_with_nan_commands_never_lights_the_board(context, 
     light_up(probe, driver, watched_board)
 
 
-def test_a_nan_command_mid_episode_switches_the_board_laser_off_at_once(context, executor, watched_board):
+@pytest.mark.parametrize('positions, names', [([math.nan, 0.0], NAMES), ([0.0, 0.0], ['pan_joint', 'roll']),
+                                              ([0.0], NAMES)], ids=['nan', 'unknown_joint', 'one_position'])
+def test_a_bad_command_mid_episode_switches_the_board_laser_off_at_once(context, executor, watched_board,
+                                                                        positions, names):
     probe = Probe(context, executor)
     driver = start_driver(context, executor, watched_board.port)
     wait_linked(probe, driver)
     light_up(probe, driver, watched_board)
-    # The first NaN command: its callback has sent LASER off before it returns.
-    probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 1, 5.0, [math.nan, 0.0], laser=True)
+    # The first bad command: its callback has sent LASER off before it returns.
+    probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 1, 5.0, positions, laser=True,
+                          names=names)
     assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
-    probe.spin_commanding(lambda: not watched_board.laser, 5.0, [math.nan, 0.0], laser=True)
+    probe.spin_commanding(lambda: not watched_board.laser, 5.0, positions, laser=True, names=names)
     assert driver.board.gate.trips == 0              # off because of the bad command, not a watchdog
 
 
@@ -361,6 +365,24 @@ def test_a_board_laser_stuck_on_is_an_error_and_joint_targets_are_withheld(conte
     finally:
         executor.remove_node(driver)
         driver.destroy_node()
+        board.stop()
+
+
+def test_a_driver_stopped_while_lit_sends_laser_off_last(context, executor):
+    """destroy_node (what SIGINT and SIGTERM end in, node_main.run) switches the board's laser
+    off itself, rather than leaving it to the board's watchdog."""
+    board = ScriptedBoard(positions=[0.0, 0.0], laser=False)
+    try:
+        probe = Probe(context, executor)
+        driver = start_driver(context, executor, board.port)
+        wait_linked(probe, driver)
+        probe.spin_commanding(lambda: P.Laser(True) in board.received, 5.0, [0.1, 0.1], laser=True)
+        executor.remove_node(driver)
+        driver.destroy_node()
+        lasers = lambda: [m for m in board.received if isinstance(m, P.Laser)]  # noqa: E731
+        spin_until(executor, lambda: lasers()[-1] == P.Laser(False), timeout=5.0)
+        assert driver.board.state == DOWN and driver.board.status == 'closed'
+    finally:
         board.stop()
 
 

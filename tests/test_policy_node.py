@@ -227,6 +227,9 @@ def test_bad_images_are_skipped_and_counted(context, executor):
     plant.wait_command(1)
     assert len(plant.commands) == 1
     assert node.dropped == {'size': 1, 'encoding': 1, 'data': 1}
+    # Each bad image sent /rlp/laser false and no command; the good one after them, true.
+    spin_until(executor, lambda: plant.lasers and plant.lasers[-1] is True)
+    assert plant.lasers[-4:] == [False, False, False, True]
 
 
 def nan_joints(stamp):
