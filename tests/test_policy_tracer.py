@@ -64,3 +64,14 @@ def test_a_non_finite_action_is_not_commanded_and_xd_stays(action):
     command, (reason, detail) = tracer.step(OBS, None)
     assert command is None and reason == 'action' and 'non-finite action' in detail
     np.testing.assert_array_equal(tracer.xd, before)
+
+
+def test_a_finite_action_whose_command_is_not_finite_is_not_commanded():
+    """IK of an x^d gone non-finite (the action itself finite): no command, x^d stays."""
+    tracer = Tracer(Scripted([[0, 0, 0, 0], [0.1, 0, 0, 0]]), episode_frames=0)
+    tracer.start()
+    tracer.step(OBS, JOINTS)
+    tracer.xd = np.array([np.inf, 0.0, 0.0])
+    command, (reason, detail) = tracer.step(OBS, None)
+    assert command is None and reason == 'command' and 'non-finite command' in detail
+    assert tracer.xd[0] == np.inf and tracer.frames == 2
