@@ -463,7 +463,8 @@ def test_bad_parameters_are_a_one_line_error():
 
 @pytest.mark.parametrize('name, value, words', [
     ('poll_hz', 0.0, 'poll_hz must be in'), ('poll_hz', -1.0, 'poll_hz must be in'),
-    ('watchdog_ms', -5, 'watchdog_ms must be in'), ('watchdog_ms', 0, 'watchdog_ms must be in')])
+    ('watchdog_ms', -5, 'watchdog_ms must be in'), ('watchdog_ms', 0, 'watchdog_ms must be in'),
+    ('watchdog_ms', 201, r'watchdog_ms must be in \(0, 200\], got 201')])
 def test_bad_rates_and_periods_are_refused_at_start_up(context, name, value, words):
     with pytest.raises(ValueError, match=words):
         DriverNode(context=context, parameter_overrides=[Parameter(name, value=value)])

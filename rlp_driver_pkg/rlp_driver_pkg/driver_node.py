@@ -52,8 +52,8 @@ class DriverNode(Node):
         poll_hz = self.declare_parameter('poll_hz', 200.0).value
         if not (len(mins) == len(maxs) == len(self.joint_names)) or any(lo > hi for lo, hi in zip(mins, maxs)):
             raise ValueError(f'joint_min/joint_max need one value per joint in {self.joint_names}, min <= max')
-        if not 0.0 < watchdog_s <= 1.0:
-            raise ValueError(f'watchdog_ms must be in (0, 1000], got {watchdog_s * 1000:g}')
+        if not 0.0 < watchdog_s <= WATCHDOG_S:     # shorter than the board's, never longer
+            raise ValueError(f'watchdog_ms must be in (0, {WATCHDOG_S * 1000:g}], got {watchdog_s * 1000:g}')
         if not 1.0 <= poll_hz <= 2000.0:
             raise ValueError(f'poll_hz must be in [1, 2000], got {poll_hz:g}')
         self.board = BoardConnection(BoardLink(self.port, self.baud), self.joint_names,
