@@ -11,10 +11,11 @@ from rlp_driver_pkg import protocol as P
 class ScriptedBoard:
     """A pty peer speaking the protocol from Python: answers HELLO as a board of protocol
     `version` would and, once greeted, sends TELEMETRY with `positions` and `laser` every
-    20 ms; `received` lists the messages it got."""
+    20 ms (its watchdog trip count `watchdog_trips`); `received` lists the messages it got."""
 
     def __init__(self, version=P.PROTOCOL_VERSION, positions=None, laser=False):
         self.version, self.positions, self.laser = version, positions, laser
+        self.watchdog_trips = 0
         self.received = []
         self.master, self.slave = os.openpty()
         tty.setraw(self.slave)
@@ -40,7 +41,8 @@ class ScriptedBoard:
                         os.write(self.master, self._hello_reply())
                         greeted = True
             if greeted and self.positions is not None:
-                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), self.laser, 0, 0)
+                t = P.Telemetry(0, list(self.positions), [0.0] * len(self.positions), self.laser, 0, 0,
+                                watchdog_trips=self.watchdog_trips)
                 os.write(self.master, P.encode_frame(t, seq % 256))
                 seq += 1
 

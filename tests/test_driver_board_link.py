@@ -47,7 +47,7 @@ def connection(port, **timing):
 
 def poll_until(conn, predicate, timeout=5.0, command=None):
     """Polls on the real clock until predicate(); returns the telemetry seen meanwhile.
-    command: (positions, laser) sent every 50 ms, as policy_node does."""
+    command: (positions, laser) sent every 50 ms, as policy_node does (laser None: no request)."""
     deadline = time.monotonic() + timeout
     seen, next_send = [], 0.0
     while not predicate():
@@ -55,7 +55,8 @@ def poll_until(conn, predicate, timeout=5.0, command=None):
         assert now < deadline, f'not reached within {timeout} s: {conn.state} ({conn.status})'
         if command is not None and now >= next_send:
             conn.command(list(K.JOINT_NAMES), command[0], now)
-            conn.request_laser(command[1], now)
+            if command[1] is not None:                 # None: joint commands alone
+                conn.request_laser(command[1], now)
             next_send = now + 0.05
         seen += conn.poll(now)
         if conn.link.is_open:                          # wait for the board's bytes, briefly
@@ -118,6 +119,31 @@ def test_a_command_stamped_a_watchdog_period_or_more_from_now_is_stale(conn):
         assert conn.gate.wanted(now)
     assert conn.counts['stale_commands'] == 3 and conn.counts['rejected_commands'] == 0
     assert sum('stale, laser off' in line for _, line in conn.log.lines) == 3
+
+
+def test_a_trip_of_the_boards_own_watchdog_drops_the_laser_request():
+    """The board trips while the host's commands are fresh (its targets lost on the line): the
+    driver stops asking for the beam until a new request, as after its own trip."""
+    board = ScriptedBoard(positions=[0.0, 0.0], laser=True)
+    conn = connection(board.port)
+    conn.gate.mismatch_s = 60.0         # the board's bit disagreeing meanwhile is no fault here
+    try:
+        poll_until(conn, lambda: conn.state == UP)
+        poll_until(conn, lambda: P.Laser(True) in board.received, command=([0.0, 0.0], True))
+        board.laser, board.watchdog_trips = False, 1
+        poll_until(conn, lambda: conn.telemetry.watchdog_trips == 1)
+        assert not conn.gate.requested and conn.gate.sent is False
+        # Fresh commands alone do not ask for it again...
+        sent = len(board.received)
+        poll_until(conn, lambda: sum(isinstance(m, P.JointTargets) for m in board.received[sent:]) >= 5,
+                   command=([0.0, 0.0], None))
+        assert P.Laser(True) not in board.received[sent:]
+        # ...a new request after them does.
+        poll_until(conn, lambda: P.Laser(True) in board.received[sent:], command=([0.0, 0.0], True))
+        assert any('the board tripped its watchdog' in line for _, line in conn.log.lines)
+    finally:
+        conn.close()
+        board.stop()
 
 
 def test_a_board_of_another_protocol_version_is_refused_and_retried_late():

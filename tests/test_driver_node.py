@@ -171,23 +171,27 @@ def light_up(probe, driver, board):
 
 
 def test_laser_goes_off_after_commands_stop_though_laser_true_goes_on(context, executor, watched_board):
-    """Commands stop, /rlp/laser true goes on: the driver's watchdog switches the board's
-    laser off, never before 200 ms. (That it trips at 200 ms exactly is LaserGate's test on
+    """Commands stop, /rlp/laser true goes on: the driver's watchdog or the board's switches
+    the board's laser off, never before 200 ms (less the board's millisecond). (That it trips at 200 ms exactly is LaserGate's test on
     a virtual clock; bench/laser_off_latency.py measures the real delay. Here the upper
     bound is only a sanity deadline, so a loaded machine cannot fail the test.)"""
     probe = Probe(context, executor)
     driver = start_driver(context, executor, watched_board.port)
     wait_linked(probe, driver)
     light_up(probe, driver, watched_board)
+    board_trips = driver.board.telemetry.watchdog_trips
     probe.command([0.0, 0.0])
     stopped = time.monotonic()
     # /rlp/laser true goes on at 20 Hz: it must not keep the beam on.
     probe.spin_commanding(lambda: not watched_board.laser, 2.0, None, laser=True)
     off_at = watched_board.laser_events[-1][0]
-    assert 0.2 <= off_at - stopped < 2.0, off_at - stopped
-    # The board's own 200 ms watchdog may act a poll before the driver's: both must trip.
-    probe.spin_commanding(lambda: driver.board.gate.trips >= 1, 2.0, None, laser=True)
-    assert driver.board.gate.trips == 1
+    # (The board counts whole milliseconds, as a board's millis() does: its 200 ms may be 199.x.)
+    assert 0.199 <= off_at - stopped < 2.0, off_at - stopped
+    # The board's watchdog trips; the driver's trips too unless the board's acted a poll before
+    # it (the board's trip then drops the driver's request: board_link.py).
+    probe.spin_commanding(lambda: driver.board.telemetry.watchdog_trips == board_trips + 1, 2.0, None,
+                          laser=True)
+    assert driver.board.gate.trips <= 1 and not driver.board.gate.wanted(time.monotonic())
 
 
 def test_laser_topic_alone_or_with_nan_commands_never_lights_the_board(context, executor, watched_board):
