@@ -187,7 +187,8 @@ class BoardConnection:
                 self.log.warning(f'telemetry dropped: non-finite joint values '
                                  f'{message.positions} {message.velocities}', throttle_duration_sec=LOG_PERIOD_S)
                 return None
-            if self.telemetry is not None and message.watchdog_trips > self.telemetry.watchdog_trips:
+            if (self.gate.requested and self.telemetry is not None
+                    and message.watchdog_trips > self.telemetry.watchdog_trips):
                 # The board's watchdog tripped though ours did not (its targets were lost on the
                 # line): as after our own trip, off until a new request after fresh commands,
                 # rather than resending LASER on into a board that has just switched it off.
