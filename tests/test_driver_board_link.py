@@ -131,8 +131,10 @@ def test_a_trip_of_the_boards_own_watchdog_drops_the_laser_request():
         poll_until(conn, lambda: conn.state == UP)
         poll_until(conn, lambda: P.Laser(True) in board.received, command=([0.0, 0.0], True))
         board.laser, board.watchdog_trips = False, 1
-        poll_until(conn, lambda: conn.telemetry.watchdog_trips == 1)
-        assert not conn.gate.requested and conn.gate.sent is False
+        # commands go on meanwhile, so that the host's own watchdog cannot be what drops it
+        poll_until(conn, lambda: conn.telemetry.watchdog_trips == 1, command=([0.0, 0.0], None))
+        assert not conn.gate.requested and conn.gate.sent is False and conn.gate.trips == 0
+        assert any('the board tripped its watchdog' in line for _, line in conn.log.lines)
         # Fresh commands alone do not ask for it again...
         sent = len(board.received)
         poll_until(conn, lambda: sum(isinstance(m, P.JointTargets) for m in board.received[sent:]) >= 5,
@@ -140,7 +142,6 @@ def test_a_trip_of_the_boards_own_watchdog_drops_the_laser_request():
         assert P.Laser(True) not in board.received[sent:]
         # ...a new request after them does.
         poll_until(conn, lambda: P.Laser(True) in board.received[sent:], command=([0.0, 0.0], True))
-        assert any('the board tripped its watchdog' in line for _, line in conn.log.lines)
     finally:
         conn.close()
         board.stop()
@@ -151,13 +152,12 @@ def test_a_board_of_another_protocol_version_is_refused_and_retried_late():
     c = connection(peer.port)
     try:
         poll_until(c, lambda: c.status == 'version mismatch')
-        down_at = time.monotonic()
         assert c.state == DOWN and c.hello is None and c.counts['reconnects'] == 0
         errors = [m for level, m in c.log.lines if level == 'error']
         assert errors and 'speaks version 2, this driver speaks 1' in errors[0]
         # The longest backoff at once: a board that needs an update will not get one soon.
-        assert c.next_attempt - down_at == pytest.approx(c.backoff_max_s, abs=0.05)
-        assert not c.health(down_at)[0]
+        assert ('warning', 'board link down (version mismatch); retrying in 0.40 s') in c.log.lines
+        assert c.backoff_max_s == 0.4 and not c.health(time.monotonic())[0]
     finally:
         c.close()
         peer.stop()

@@ -86,9 +86,12 @@ def test_commands_reach_the_board_and_telemetry_comes_back(link):
 def test_motion_is_rate_limited(link):
     link.handshake()
     link.send(P.Laser(False))
+    seq = link.send(P.Heartbeat())          # the board's time before the first target
+    reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY and f.message.host_seq == seq, 1.0)
+    t0_ms = reply.message.time_ms
     seen = drive(link, [1.2, 0.0], False, 0.2)
-    # 3 rad/s from 0: after 0.2 s it cannot be past about 0.6 rad.
-    assert max(t.positions[0] for t in seen) < 0.65
+    # 3 rad/s from 0, by the board's own clock (not how long the host took to read it).
+    assert seen and all(t.positions[0] <= 3.0 * (t.time_ms - t0_ms) / 1000 + 0.01 for t in seen)
     assert any(t.faults & P.FAULT_RATE_LIMITED for t in seen)
 
 

@@ -109,12 +109,11 @@ def test_commands_move_the_emulated_joints(context, executor, board):
     probe = Probe(context, executor)
     driver = start_driver(context, executor, board.port)
     wait_linked(probe, driver)
-    probe.spin_commanding(lambda: probe.joint_states and near(probe.joint_states[-1].position, [0.3, -0.2]),
-                          5.0, [0.3, -0.2], laser=True)
+    probe.spin_commanding(lambda: probe.joint_states and near(probe.joint_states[-1].position, [0.3, -0.2])
+                          and driver.board.telemetry.laser, 5.0, [0.3, -0.2], laser=True)
     last = probe.joint_states[-1]
     assert list(last.name) == NAMES and len(last.velocity) == 2
     assert last.header.stamp.sec > 0
-    assert driver.board.telemetry.laser
 
 
 def test_diagnostics_report_link_versions_and_counters(context, executor, board):
@@ -227,12 +226,13 @@ def test_a_bad_command_mid_episode_switches_the_board_laser_off_at_once(context,
     driver = start_driver(context, executor, watched_board.port)
     wait_linked(probe, driver)
     light_up(probe, driver, watched_board)
+    trips = driver.board.gate.trips
     # The first bad command: its callback has sent LASER off before it returns.
     probe.spin_commanding(lambda: driver.board.counts['rejected_commands'] >= 1, 5.0, positions, laser=True,
                           names=names)
     assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
     probe.spin_commanding(lambda: not watched_board.laser, 5.0, positions, laser=True, names=names)
-    assert driver.board.gate.trips == 0              # off because of the bad command, not a watchdog
+    assert driver.board.gate.trips == trips          # off because of the bad command, not a watchdog
 
 
 def test_a_stale_command_switches_the_board_laser_off_and_a_fresh_one_lights_it(context, executor, watched_board):
@@ -243,15 +243,14 @@ def test_a_stale_command_switches_the_board_laser_off_and_a_fresh_one_lights_it(
     wait_linked(probe, driver)
     probe.stamp_offset_s = 0.0
     light_up(probe, driver, watched_board)
-    assert driver.board.counts['stale_commands'] == 0
     for offset_s in (-1.0, +1.0):
         probe.stamp_offset_s = offset_s
-        before = driver.board.counts['stale_commands']
+        before, trips = driver.board.counts['stale_commands'], driver.board.gate.trips
         # The first stale command's callback has sent LASER off before it returns.
         probe.spin_commanding(lambda: driver.board.counts['stale_commands'] > before, 5.0, [0.0, 0.0], laser=True)
         assert driver.board.gate.sent is False and not driver.board.gate.wanted(time.monotonic())
         probe.spin_commanding(lambda: not watched_board.laser, 5.0, [0.0, 0.0], laser=True)
-        assert driver.board.gate.trips == 0          # off because of the stamp, not a watchdog
+        assert driver.board.gate.trips == trips      # off because of the stamp, not a watchdog
         probe.stamp_offset_s = 0.0
         light_up(probe, driver, watched_board)
 
