@@ -36,6 +36,18 @@ def spin_until_output(executor, proc, pattern, timeout=20.0, every=None):
         executor.spin_once(timeout_sec=0.02)
 
 
+def run_ros2_until(executor, accept, *args, timeout=20.0):
+    """`ros2 ARGS` again until accept(result): each run is a new participant, which may print
+    before discovery has reached the test's entities on a loaded machine."""
+    deadline = time.monotonic() + timeout
+    while True:
+        result = run_ros2(*args)
+        if accept(result):
+            return result
+        assert time.monotonic() < deadline, result.stdout + result.stderr
+        executor.spin_once(timeout_sec=0.05)
+
+
 @pytest.fixture
 def test_node(executor):
     node = Node('cli_graph_test', context=executor.context)
@@ -79,19 +91,15 @@ def test_topic_echo_adapts_to_a_best_effort_publisher(executor, test_node, ros2_
 def test_topic_list_and_info_show_a_test_publisher(executor, test_node):
     topic = unique('listed')
     test_node.create_publisher(String, topic, 10)
-    deadline = time.monotonic() + 20
-    while True:  # discovery takes time: ask again until the topic shows up
-        result = run_ros2('topic', 'list', '-t')
-        if f'{topic} [std_msgs/msg/String]' in result.stdout.splitlines():
-            break
-        assert time.monotonic() < deadline, result.stdout
-        executor.spin_once(timeout_sec=0.05)
+    result = run_ros2_until(executor, lambda r: f'{topic} [std_msgs/msg/String]' in r.stdout.splitlines(),
+                            'topic', 'list', '-t')
     assert result.returncode == 0
-    info = run_ros2('topic', 'info', topic)
+    info = run_ros2_until(executor, lambda r: 'Publisher count: 1' in r.stdout, 'topic', 'info', topic)
     assert info.stdout.splitlines()[:3] == [
         'Type: std_msgs/msg/String', 'Publisher count: 1', 'Subscription count: 0']
-    verbose = run_ros2('topic', 'info', '-v', topic).stdout
-    assert 'Endpoint type: PUBLISHER' in verbose and 'Reliability: RELIABLE' in verbose
+    verbose = run_ros2_until(executor, lambda r: 'Endpoint type: PUBLISHER' in r.stdout,
+                             'topic', 'info', '-v', topic).stdout
+    assert 'Reliability: RELIABLE' in verbose
     unknown = run_ros2('topic', 'info', '/no_such_topic_here')
     assert (unknown.returncode, unknown.stderr.strip()) == (
         1, "Unknown topic '/no_such_topic_here'")
@@ -181,8 +189,9 @@ def test_service_list_and_call_against_a_test_service(executor, test_node, ros2_
         'requester: making request: std_srvs.srv.Trigger_Request()', '',
         'response:', "std_srvs.srv.Trigger_Response(success=True, message='ok')", '']
     assert len(calls) == 1
-    listed = run_ros2('service', 'list', '-t')
-    assert f'{name} [std_srvs/srv/Trigger]' in listed.stdout.splitlines()
+    listed = run_ros2_until(executor, lambda r: f'{name} [std_srvs/srv/Trigger]' in r.stdout.splitlines(),
+                            'service', 'list', '-t')
+    assert listed.returncode == 0
 
 
 def test_service_call_with_an_invalid_type():
