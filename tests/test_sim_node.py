@@ -20,7 +20,6 @@ from rlp_description import kinematics as K  # noqa: E402
 from rlp_sim_pkg.geometry import world_to_base  # noqa: E402
 from rlp_description.qos import EPISODE_QOS  # noqa: E402
 from rlp_description.stamps import stamp_ns  # noqa: E402
-from rlp_sim_pkg.sim_laser import WATCHDOG_FRAMES  # noqa: E402
 from rlp_sim_pkg.sim_node import SimNode  # noqa: E402
 
 NAMES = ['pan_joint', 'tilt_joint']
@@ -149,19 +148,31 @@ def test_laser_true_alone_or_with_bad_commands_never_lights_the_dot(sim):
 
 def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
     """Frame n's command keeps the dot in frames n+1 .. n+3; frame n+4 is dark: 200 ms of
-    simulated time, inside the 250 ms rule. The laser request goes on; commands stop."""
+    simulated time, inside the 250 ms rule. The laser request goes on; commands stop. Checked
+    on sim_node's frame count (what it rendered), so a slow executor cannot shift it."""
     node, probe = sim
     here = list(probe.joints[-1].position)
     probe.spin_commanding(lambda: lit(probe), here, laser=True)
+    rendered = []                               # (frame, laser on), as sim_node renders them
+    step = node.world.step
+
+    def logged_step(targets, laser_on):
+        rendered.append((node.frames + 1, laser_on))
+        return step(targets, laser_on)
+    node.world.step = logged_step
+    trips = node.laser.watchdog_trips
     seen = len(probe.images)
     probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=True)
-    after = len(probe.images)          # the last command answered frame after - 1 (or later)
-    probe.spin_commanding(lambda: len(probe.images) >= after + 12, None, laser=True)
-    dots = [bool(red(as_array(m)).any()) for m in probe.images[after:]]
-    # Lit for at most WATCHDOG_FRAMES frames (one more if the command came in a frame late),
-    # then dark for good, though /rlp/laser true still arrives every frame.
-    assert not any(dots[WATCHDOG_FRAMES:]), dots
-    assert node.laser.watchdog_trips == 1
+    start = node.frames
+    probe.spin_commanding(lambda: node.frames >= start + 12, None, laser=True)
+    last = node.laser.last_command              # the frame after which the last command arrived
+    lit_frames = [f for f, on in rendered if on and f > last]
+    assert lit_frames == [last + 1, last + 2, last + 3], (last, rendered)
+    assert node.laser.watchdog_trips == trips + 1
+    # And the images say so: dark for good, though /rlp/laser true still arrives every frame.
+    n = len(probe.images)
+    probe.spin_commanding(lambda: len(probe.images) >= n + 5, None, laser=True)
+    assert not any(red(as_array(m)).any() for m in probe.images[n:])
     probe.spin_commanding(lambda: lit(probe), here, laser=True)     # fresh commands relight it
 
 
