@@ -9,7 +9,7 @@ import signal
 
 import pytest
 from rclpy.node import Node
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Bool, Float32, Header
 from std_srvs.srv import Trigger
 
@@ -29,8 +29,10 @@ class Observer:
         self.node = Node('e2e_observer', context=executor.context)
         executor.add_node(self.node)
         self.image_stamps, self.remaining, self.lasers, self.episodes = [], [], [], []
+        self.commands = []                          # /rlp/joint_command stamps
         sub = self.node.create_subscription
         sub(Image, '/prr/image', lambda m: self.image_stamps.append(ns(m.header.stamp)), 50)
+        sub(JointState, '/rlp/joint_command', lambda m: self.commands.append(ns(m.header.stamp)), 50)
         sub(Float32, '/prr/remaining', lambda m: self.remaining.append(m.data), 50)
         sub(Bool, '/rlp/laser', lambda m: self.lasers.append(m.data), 50)
         sub(Header, '/rlp/episode', self.episodes.append, EPISODE_QOS)
@@ -64,10 +66,10 @@ def test_sim_graph_traces_the_circle_and_ctrl_c_stops_every_process(
     # policy_node turns the laser on for the episode and off after its 256 frames.
     spin_until(executor, lambda: True in graph.lasers[laser_from:]
                and graph.lasers[-1] is False, timeout=3 * FRAMES / 20 + 10)
-    frames = [t for t in graph.image_stamps if t >= start]
-    assert FRAMES <= len(frames) <= FRAMES + 10
     seen = len(graph.image_stamps)
     spin_until(executor, lambda: len(graph.image_stamps) >= seen + 3)   # the last outputs
+    # One command a frame of the episode, each stamped with the image it answers.
+    assert len([t for t in graph.commands if t >= start]) == FRAMES
     assert graph.remaining[-1] < 0.3, f'remaining ratio {graph.remaining[-1]:.3f}'
 
     launch.send_signal(signal.SIGINT)                   # Ctrl-C
@@ -76,13 +78,13 @@ def test_sim_graph_traces_the_circle_and_ctrl_c_stops_every_process(
     assert 'Traceback' not in launch.output
 
 
-def test_killing_policy_node_darkens_the_simulated_laser_within_the_watchdog(
-        executor, ros2_process):
-    """sim_node applies the board's rule: frame n's command keeps the dot lit in frames
-    n+1 .. n+3 (n+4 if it came a frame late); then it is dark, as the hardware graph is
-    200 ms after its last command, inside the 250 ms rule (docs/safety.md)."""
+def test_killing_policy_node_darkens_the_simulated_laser_for_good(executor, ros2_process):
+    """sim_node applies the board's rule: the last command keeps the dot lit for the watchdog's
+    frames at most, then it is dark for good though nothing said so, as the hardware graph is
+    200 ms after its last command (docs/safety.md). How many frames exactly is
+    test_sim_node's, on the sim's frame count: here the command's way through three processes
+    decides in which frame it arrived."""
     from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import JointState
     import numpy as np
 
     graph = Observer(executor)
@@ -108,4 +110,6 @@ def test_killing_policy_node_darkens_the_simulated_laser_within_the_watchdog(
     seen = len(frames)
     spin_until(executor, lambda: len(frames) >= seen + 12, timeout=20)
     after = [dot for stamp, dot in frames if stamp > commands[-1]]
-    assert len(after) >= 12 and not any(after[4:]), after
+    lit = [i for i, dot in enumerate(after) if dot]
+    assert len(after) >= 12 and not any(after[-8:]), after      # dark for good
+    assert lit == list(range(len(lit))), after                  # lit only until it went dark
