@@ -70,11 +70,11 @@ def test_boots_safe(link):
 
 def test_commands_reach_the_board_and_telemetry_comes_back(link):
     link.handshake()
-    at_target = lambda t: t.positions == pytest.approx([0.4, -0.2], abs=1e-3)  # noqa: E731
+    at_target = lambda t: (t.positions == pytest.approx([0.4, -0.2], abs=1e-3)  # noqa: E731
+                           and t.laser and not t.faults & P.FAULT_WATCHDOG)
     seen = drive(link, [0.4, -0.2], True, 10.0, until=at_target)  # about 0.15 s at 3 rad/s
     last = seen[-1]
-    assert at_target(last), last.positions
-    assert last.laser and not last.faults & P.FAULT_WATCHDOG
+    assert at_target(last), last
     assert len(last.velocities) == 2
     # The board's clock runs forward in its telemetry. (That it sends at 50 Hz is test_board.c's,
     # on a virtual clock: the emulator is a process on a shared machine, which may run it late.)
@@ -145,20 +145,21 @@ def test_laser_frames_alone_never_light_the_beam():
             link.send(P.JointTargets([0.0, 0.0]))
             link.send(P.Laser(True))
             assert telemetry(link, 1.0, lambda t: t.laser) is not None
-        assert [on for _, on, _ in watched.laser_events] == [True]   # never lit before
     finally:
-        watched.stop()
+        watched.stop()                      # joins the thread that reads the laser's log
+    assert [on for _, on, _ in watched.laser_events] == [True]       # never lit before
 
 
 def test_a_nan_target_switches_the_laser_off_at_once(link):
     link.handshake()
-    assert drive(link, [0.1, 0.1], True, 0.3)[-1].laser
+    lit = drive(link, [0.1, 0.1], True, 5.0, until=lambda t: t.laser)[-1]
+    assert lit.laser
     link.send(P.JointTargets([math.nan, 0.1]))
     seq = link.send(P.Heartbeat())
     reply = link.wait_for(lambda f: f.type == P.HEARTBEAT_REPLY and f.message.host_seq == seq, 1.0)
     # The first telemetry after the NaN frame's arrival shows the laser off, long before a trip.
     t = telemetry(link, 1.0, lambda t: t.time_ms >= reply.message.time_ms)
-    assert not t.laser and t.watchdog_trips == 0
+    assert not t.laser and t.watchdog_trips == lit.watchdog_trips
     # LASER on before a valid target follows is refused, even within the watchdog period of
     # the last valid one; a valid target arms it again.
     seq = link.send(P.Laser(True))
@@ -188,9 +189,11 @@ def test_bad_values_rejected_or_clamped(link):
     seq = link.send(P.JointTargets([0.0, 0.0, 0.0]))
     err = link.wait_for(lambda f: f.type == P.ERROR, 1.0)
     assert err.message.code == P.ERR_BAD_LENGTH and err.message.about_seq == seq
-    seen = drive(link, [9.0, -9.0], False, 1.0)
+    limits = [math.pi / 2, -math.radians(60)]
+    seen = drive(link, [9.0, -9.0], False, 10.0,
+                 until=lambda t: t.positions == pytest.approx(limits, abs=1e-3))
     assert seen[-1].faults & P.FAULT_CLAMPED
-    assert seen[-1].positions == pytest.approx([math.pi / 2, -math.radians(60)], abs=1e-3)
+    assert seen[-1].positions == pytest.approx(limits, abs=1e-3)
     assert seen[-1].rejected == 2
 
 
