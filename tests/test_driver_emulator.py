@@ -100,7 +100,7 @@ def test_laser_off_within_250_ms_after_commands_stop(link):
     board's own clock. (On time to the millisecond is test_board.c's, on a virtual clock;
     the emulator is a process on a shared machine, so the bounds here are the sure ones.)"""
     link.handshake()
-    seen = drive(link, [0.1, 0.1], True, 0.5)
+    seen = drive(link, [0.1, 0.1], True, 5.0, until=lambda t: t.laser)
     assert seen[-1].laser
     # The last command reaches the board after the telemetry we last read (board time
     # `before`) and before the HEARTBEAT sent after it is answered (board time reply's).
@@ -240,7 +240,7 @@ def test_kill_and_restart_is_recovered(board, tmp_path):
             assert link.handshake().joint_count == 2
             t = telemetry(link, 1.0)
             assert t is not None and not t.laser and t.faults & P.FAULT_WATCHDOG   # a fresh board
-            assert drive(link, [0.2, 0.1], True, 0.5)[-1].laser
+            assert drive(link, [0.2, 0.1], True, 5.0, until=lambda t: t.laser)[-1].laser
         finally:
             restarted.stop()
     finally:
