@@ -147,6 +147,16 @@ def test_a_trip_of_the_boards_own_watchdog_drops_the_laser_request():
         board.stop()
 
 
+def test_a_laser_fault_stays_an_error_in_diagnostics_for_5_s(conn):
+    poll_until(conn, lambda: conn.state == UP and conn.telemetry is not None)
+    t = time.monotonic()
+    conn.gate.last_fault, conn.gate.last_fault_at = 'board laser still on 500 ms after ...', t
+    for later, ok in ((0.0, False), (4.99, False), (5.0, True)):
+        healthy, message = conn.health(t + later)
+        assert healthy is ok, (later, message)
+    assert 'laser fault: board laser still on' in conn.health(t + 1.0)[1]
+
+
 def test_a_board_of_another_protocol_version_is_refused_and_retried_late():
     peer = ScriptedBoard(version=2)
     c = connection(peer.port)
