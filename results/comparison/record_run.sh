@@ -22,6 +22,6 @@ for name in "$@"; do
     mkdir -p "$dest"
     cp "$src/policy.pt" "$src/progress.csv" "$src/config.json" "$src/heldout.csv" "$dest/"
     rm -f "results/comparison/checkpoints/cmp_$name.pt" "results/comparison/checkpoints/cmp_${name}_progress.csv" \
-        "results/comparison/checkpoints/cmp_${name}_config.json"
+        "results/comparison/checkpoints/cmp_${name}_config.json" "results/comparison/checkpoints/cmp_${name}_heldout.csv"
     echo "cmp_$name: recorded in $dest"
 done
