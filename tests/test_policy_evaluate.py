@@ -1,6 +1,7 @@
 """The evaluation CLI: fixed seeds, paper-style tables, the summary JSON, path figures,
 training plots, merging runs, and clear errors."""
 import csv
+import hashlib
 import json
 import math
 import os
@@ -231,6 +232,11 @@ def test_a_checkpoint_is_evaluated_through_load_actor(tmp_path):
     summary = json.loads((out / 'eval_summary.json').read_text())
     assert set(summary) == {'sdc', 'servo'}
     assert 0.0 <= summary['sdc']['1.0']['learned_mean_remaining_gt'] <= 1.0
+    # Each name is traced to what made it: the checkpoint by its SHA-256, the built-in by name.
+    sources = json.loads((out / 'eval_sources.json').read_text())
+    assert sources['sdc']['sha256'] == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert sources['sdc']['policy'] == str(path) and sources['sdc']['episodes'] == 1
+    assert sources['servo']['policy'] == 'servo' and 'sha256' not in sources['servo']
 
 
 def test_imitation_logs_get_a_heldout_figure_and_ppo_logs_do_not(tmp_path):

@@ -12,7 +12,8 @@ them, evaluation_stats.py aggregates, evaluation_tables.py and evaluation_figure
 
 Written to --out: eval_episodes.csv (one row per episode), eval_per_pattern.csv,
 eval_tables.md and one CSV per paper-style table (rows: policies, columns: patterns (a),
-(b), ... and the mean), eval_summary.json. Results already in --out are kept and merged
+(b), ... and the mean), eval_summary.json, and eval_sources.json (what each policy name was:
+the checkpoint's path and SHA-256, the seed, episodes and patterns). Results already in --out are kept and merged
 (a policy and tau evaluated again replace their old ones), so policies can be evaluated one
 at a time and the tables still show them side by side. Figures:
 figures/paths_<policy>_tau<tau>_{learned,unlearned}.png (path over the initial pattern and
@@ -20,6 +21,8 @@ the reduced pattern at the end), and with --training-log figures/learning_curve.
 figures/tau.png.
 """
 import argparse
+import hashlib
+import json
 import os
 import sys
 
@@ -91,6 +94,7 @@ def main(argv=None):
 
     if policies:
         evaluate_policies(policies, patterns, args)
+        record_sources(args, names)
     if args.training_log:
         written = figs.training_figures(args.training_log, os.path.join(args.out, 'figures'))
         print('training plots: ' + ', '.join(written))
@@ -134,6 +138,26 @@ def evaluate_policies(policies, patterns, args):
                                  f'{fmt_value(s[f"{group}_mean_hausdorff"], "hausdorff")}')
             print(f'{policy.name} tau={tau:.1f}: ' + '; '.join(parts))
     print(f'tables: {tables}')
+
+
+def record_sources(args, names):
+    """eval_sources.json: which actor each name in the tables is, so that a figure can be
+    traced to the file that made it (names evaluated again replace their entries)."""
+    path = os.path.join(args.out, 'eval_sources.json')
+    sources = {}
+    if os.path.isfile(path):
+        with open(path) as f:
+            sources = json.load(f)
+    for spec, name in zip(args.policy, names):
+        entry = {'policy': spec, 'seed': args.seed, 'episodes': args.episodes,
+                 'patterns': args.patterns, 'tau': list(args.tau), 'stochastic': args.stochastic}
+        if os.path.isfile(spec):
+            with open(spec, 'rb') as f:
+                entry['sha256'] = hashlib.sha256(f.read()).hexdigest()
+        sources[name] = entry
+    with open(path + '.tmp', 'w') as f:
+        json.dump(sources, f, indent=2, sort_keys=True)
+    os.replace(path + '.tmp', path)
 
 
 if __name__ == '__main__':
