@@ -13,9 +13,9 @@ them, evaluation_stats.py aggregates, evaluation_tables.py and evaluation_figure
 Written to --out: eval_episodes.csv (one row per episode), eval_per_pattern.csv,
 eval_tables.md and one CSV per paper-style table (rows: policies, columns: patterns (a),
 (b), ... and the mean), eval_summary.json, and eval_sources.json (what each policy name was:
-the checkpoint's path and SHA-256, the seed, episodes and patterns). Results already in --out are kept and merged
-(a policy and tau evaluated again replace their old ones), so policies can be evaluated one
-at a time and the tables still show them side by side. Figures:
+the checkpoint's path and SHA-256, the seed, episodes and patterns). Results already in
+--out are kept and merged (a policy and tau evaluated again replace their old ones), so
+policies can be evaluated one at a time and the tables still show them side by side. Figures:
 figures/paths_<policy>_tau<tau>_{learned,unlearned}.png (path over the initial pattern and
 the reduced pattern at the end), and with --training-log figures/learning_curve.png and
 figures/tau.png.
