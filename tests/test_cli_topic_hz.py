@@ -43,6 +43,24 @@ def test_the_window_keeps_only_the_last_intervals_and_a_clock_reset_restarts_it(
     assert window.times == [S]
 
 
+def test_a_clock_back_to_mid_window_restarts_the_window_and_its_reports():
+    window = RateWindow(window_size=10)
+    for t in (10 * S, 11 * S, 12 * S, 13 * S):
+        window.add(t)
+    window.report()
+    window.add(14 * S)
+    assert window.report() is not None
+    window.add(11 * S + S // 2)  # after the first message, before the last: no negative interval
+    assert window.times == []
+    for t in (12 * S, 12 * S + S // 2, 13 * S, 14 * S):
+        window.add(t)
+    window.report()  # marks the new second
+    window.add(15 * S)
+    rate, low, high, _, n = window.report()  # not held until the old 15 s comes round again
+    assert (n, low, high) == (5, pytest.approx(0.5), pytest.approx(1.0))
+    assert rate == pytest.approx(5 / 3.5)
+
+
 def test_no_report_before_two_messages():
     window = RateWindow(window_size=10)
     assert window.report() is None

@@ -37,9 +37,13 @@ class RateWindow:
         self.last_printed = 0
 
     def add(self, now_ns):
-        if self.t0 is None or now_ns < self.t0:
+        # a clock that went back (a simulation restarted) starts over from this message; ros2cli
+        # checks against the first message only, which lets a jump to mid-window append a
+        # negative interval and holds the next report until the old time comes round again
+        if self.tn is None or now_ns < self.tn:
             self.t0 = self.tn = now_ns
             self.times = []
+            self.last_printed = 0
             return
         self.times.append(now_ns - self.tn)
         self.tn = now_ns
