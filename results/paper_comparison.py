@@ -72,17 +72,18 @@ def actor_path(run):
 
 def evaluate(name, run, out, args):
     """RUN's actor at tau = 1 into OUT/eval_runs/NAME/ unless that holds this actor's evaluation
-    (the actor's path and SHA-256, and the evaluation's settings, in source.json)."""
+    with these settings (the evaluation CLI's eval_sources.json names the actor's path and
+    SHA-256, the seed, episodes, patterns and tau)."""
     actor = actor_path(run)
     with open(actor, 'rb') as f:
         digest = hashlib.sha256(f.read()).hexdigest()
-    source = {'actor': actor, 'sha256': digest, 'episodes': args.episodes, 'seed': args.seed,
-              'patterns': args.patterns}
+    wanted = {'policy': actor, 'sha256': digest, 'episodes': args.episodes, 'seed': args.seed,
+              'patterns': args.patterns, 'tau': [1.0], 'stochastic': False}
     where = os.path.join(out, 'eval_runs', name)
-    stamp = os.path.join(where, 'source.json')
-    if os.path.isfile(stamp):
-        with open(stamp) as f:
-            if json.load(f) == source:
+    sources = os.path.join(where, 'eval_sources.json')
+    if os.path.isfile(sources):
+        with open(sources) as f:
+            if json.load(f).get(name) == wanted:
                 print(f'{name}: evaluated before ({actor})')
                 return where
     if args.skip_eval:
@@ -92,8 +93,6 @@ def evaluate(name, run, out, args):
            '--patterns', args.patterns, '--episodes', str(args.episodes), '--tau', '1',
            '--seed', str(args.seed), '--num-envs', str(args.num_envs), '--out', where]
     subprocess.run(cmd, check=True)
-    with open(stamp, 'w') as f:
-        json.dump(source, f, indent=2)
     return where
 
 

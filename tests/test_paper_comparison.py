@@ -1,5 +1,7 @@
 """results/paper_comparison.py: a group of runs evaluated once each, tables beside the paper's."""
 import csv
+import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -30,9 +32,9 @@ def fake_run(path, seed):
             w.writerow([i + 1, 4096 * (i + 1), 10.0 + i, 100, 0.9 - 0.1 * i])
 
 
-def compare(tmp_path, *runs):
+def compare(tmp_path, *runs, seed=0):
     cmd = [sys.executable, str(SCRIPT), '--group', 'curricula', '--patterns', 'circle,diamond',
-           '--episodes', '1', '--num-envs', '1', '--out', str(tmp_path / 'out')]
+           '--episodes', '1', '--num-envs', '1', '--seed', str(seed), '--out', str(tmp_path / 'out')]
     for name in runs:
         cmd += ['--run', f'{name}={tmp_path / name}']
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
@@ -58,11 +60,17 @@ def test_runs_are_evaluated_once_each_and_the_tables_sit_beside_the_papers(tmp_p
     assert (tmp_path / 'out' / 'curves.png').stat().st_size > 0
     for name in ('sdc', 'ere'):
         assert (tmp_path / 'out' / 'eval_runs' / name / 'eval_episodes.csv').is_file()
+    # the cache is the evaluation CLI's own record of which actor it evaluated
+    sources = json.loads((tmp_path / 'out' / 'eval_runs' / 'sdc' / 'eval_sources.json').read_text())
+    digest = hashlib.sha256((tmp_path / 'sdc' / 'policy.pt').read_bytes()).hexdigest()
+    assert sources['sdc']['sha256'] == digest and sources['sdc']['tau'] == [1.0]
     # a changed actor (a run that finished after an earlier evaluation) is evaluated again;
     # a copied one (a fresh clone: new file times, the same bytes) is not
     actor = tmp_path / 'sdc' / 'policy.pt'
     os.utime(actor, ns=(actor.stat().st_atime_ns, actor.stat().st_mtime_ns + 10**9))
     assert 'sdc: evaluated before' in compare(tmp_path, 'sdc', 'ere')
+    # other evaluation settings are another evaluation
+    assert 'evaluated before' not in compare(tmp_path, 'sdc', seed=1)
     shutil.rmtree(tmp_path / 'sdc')
     fake_run(tmp_path / 'sdc', 2)
     out = compare(tmp_path, 'sdc', 'ere')
