@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
@@ -50,22 +51,26 @@ class Probe:
         self.node.create_subscription(Header, '/rlp/episode', self.episodes.append, EPISODE_QOS)
         self.start_client = self.node.create_client(Trigger, '/rlp/start')
 
-    def command(self, positions, names=NAMES):
-        self.cmd.publish(JointState(name=list(names), position=[float(v) for v in positions]))
+    def command(self, positions, names=NAMES, stamp=None):
+        msg = JointState(name=list(names), position=[float(v) for v in positions])
+        if stamp is not None:
+            msg.header.stamp = stamp
+        self.cmd.publish(msg)
 
     def laser(self, on):
         self.laser_pub.publish(Bool(data=bool(on)))
 
-    def spin_commanding(self, predicate, positions, laser=True, timeout=10.0, names=NAMES):
+    def spin_commanding(self, predicate, positions, laser=True, timeout=10.0, names=NAMES,
+                        stamp=None):
         """Answers every new camera frame with a command and /rlp/laser, as policy_node does,
-        until predicate()."""
+        until predicate(). Commands are unstamped (judged by their arrival) unless `stamp`."""
         answered = [len(self.images) - 1]
 
         def answer_then_check():
             if len(self.images) > answered[0]:
                 answered[0] = len(self.images)
                 if positions is not None:
-                    self.command(positions, names)
+                    self.command(positions, names, stamp)
                 if laser is not None:
                     self.laser(laser)
             return predicate()
@@ -174,6 +179,61 @@ def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
     probe.spin_commanding(lambda: len(probe.images) >= n + 5, None, laser=True)
     assert not any(red(as_array(m)).any() for m in probe.images[n:])
     probe.spin_commanding(lambda: lit(probe), here, laser=True)     # fresh commands relight it
+
+
+def test_a_command_answering_an_old_frame_is_stale_and_darkens_the_dot(sim):
+    """A command stamped with a frame 3 or more frames before the last lights nothing, though it
+    arrives at once: refused, counted, the laser off (as driver_node refuses an old stamp)."""
+    node, probe = sim
+    here = list(probe.joints[-1].position)
+    probe.spin_commanding(lambda: lit(probe), here, laser=True)
+    old = probe.images[-1].header.stamp
+    seen = len(probe.images)
+    probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=True)
+    rendered = []                               # (frame, laser on), as sim_node renders them
+    step = node.world.step
+
+    def logged_step(targets, laser_on):
+        rendered.append((node.frames + 1, laser_on))
+        return step(targets, laser_on)
+    node.world.step = logged_step
+    stale = node.stale_commands
+    probe.spin_commanding(lambda: node.stale_commands > stale, [0.3, 0.2], laser=True, stamp=old)
+    arrived = node.frames                       # the first stale command came by this frame
+    probe.spin_commanding(lambda: node.frames >= arrived + 6, [0.3, 0.2], laser=True, stamp=old)
+    assert [on for frame, on in rendered if frame > arrived] == [False] * (node.frames - arrived)
+    assert not np.allclose(probe.joints[-1].position, [0.3, 0.2], atol=1e-3)   # not followed
+    probe.spin_commanding(lambda: lit(probe), here, laser=True)     # fresh commands relight it
+
+
+def test_a_command_answers_the_frame_whose_stamp_it_carries(sim):
+    """Frame by frame with the clock held (its timer stopped): a stamp between two frames
+    answers the older one, an unstamped command or a later stamp the last one."""
+    node, probe = sim
+    spin_until(probe.executor, lambda: len(node._recent) == 3)
+    node.timer.cancel()
+    (t0, f0), (t1, f1), (t2, f2) = node._recent
+    assert (f0, f1, f2) == (node.frames - 2, node.frames - 1, node.frames)
+    here = list(probe.joints[-1].position)
+
+    def time(ns):
+        return Time(sec=ns // 10**9, nanosec=ns % 10**9)
+
+    def answered(stamp):
+        """The frame a valid command with this stamp answers (None: refused as stale)."""
+        node.laser.reject()                     # last_command back to -inf
+        stale = node.stale_commands
+        probe.command(here, stamp=stamp)
+        spin_until(probe.executor, lambda: node.laser.last_command > -math.inf
+                   or node.stale_commands > stale)
+        return None if node.stale_commands > stale else node.laser.last_command
+    assert answered(time(t1)) == f1
+    assert answered(time(t1 + (t2 - t1) // 2)) == f1
+    assert answered(time(t2)) == f2
+    assert answered(None) == f2                 # unstamped: its arrival
+    assert answered(probe.node.get_clock().now().to_msg()) == f2
+    assert answered(time(t0)) == f0
+    assert answered(time(t0 - 1)) is None       # before the last three frames: stale
 
 
 def test_start_with_a_seed_reproduces_the_first_image(sim):

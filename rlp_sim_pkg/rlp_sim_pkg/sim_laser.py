@@ -30,8 +30,9 @@ class SimLaser:
         self.requested, self.requested_at = bool(on), frame
 
     def command(self, frame):
-        """A valid joint command arrived after `frame`."""
-        self.last_command = frame
+        """A valid joint command answering `frame` (one answering an older frame than the last
+        command's, out of order, keeps the newer one's)."""
+        self.last_command = max(self.last_command, frame)
 
     def reject(self):
         """A bad joint command: off until fresh commands and a new request."""

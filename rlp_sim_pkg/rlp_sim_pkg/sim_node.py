@@ -4,8 +4,11 @@ Publishes /camera/image_raw (rgb8, sensor-data QoS) and /joint_states each frame
 /rlp/joint_command (JointState: both joints by name, or two positions in joint order; clamped
 to the joint limits) and /rlp/laser (Bool) under the board's safety rule (docs/safety.md,
 sim_laser.py): the simulated laser is on only while valid commands keep coming within the
-watchdog period (200 ms of simulated time); a bad or stale command switches it off until a
-new /rlp/laser true follows fresh commands.
+watchdog period (200 ms of simulated time, 4 frames); a bad or stale command switches it off
+until a new /rlp/laser true follows fresh commands. A command answers the frame whose stamp it
+carries (policy_node stamps each with its image's): one answering a frame too old to keep the
+next one lit (3 or more frames before the last) is stale, refused though it arrived just now. An unstamped
+command, or one stamped after the last frame, answers the last frame (its arrival).
 
 /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with the current
 parameters and the `seed` parameter if it was set since the last start (the first start uses
@@ -21,6 +24,7 @@ is 1/20 s of simulated time, so 20 is real time), image_width, image_height, ren
 (pybullet | fast). pattern, tau, size and renderer apply from the next /rlp/start; rate
 applies at once.
 """
+import collections
 import sys
 
 import numpy as np
@@ -36,6 +40,7 @@ from rlp_description.commands import BadCommand, joint_targets
 from rlp_description.image_msgs import encode
 from rlp_description.node_main import run
 from rlp_description.qos import DEFAULT_DEPTH, EPISODE_QOS, SENSOR_QOS
+from rlp_description.stamps import stamp_ns
 
 from .node_params import DEFAULTS, check_parameter, load_pattern
 from .sim_laser import FRAME_S, WATCHDOG_FRAMES, SimLaser
@@ -68,6 +73,9 @@ class SimNode(Node):
         self.world = None
         self.episode = 0            # /rlp/start calls so far; the scene at start-up is episode 0
         self.frames = 0             # frames published so far: the simulated clock
+        # (stamp ns, frame) of the frames whose commands still keep the next frame lit
+        self._recent = collections.deque(maxlen=WATCHDOG_FRAMES - 1)
+        self.stale_commands = 0
         self.laser = SimLaser()
         self._new_episode()
         self._seed_given = True     # the start-up scene is no episode: the first /rlp/start uses `seed`
@@ -149,8 +157,27 @@ class SimNode(Node):
                                       throttle_duration_sec=2.0)
             self.laser.reject()
             return
+        frame = self._answered_frame(msg.header.stamp)
+        if frame is None:
+            self.stale_commands += 1
+            self.get_logger().warning(
+                f'ignored /rlp/joint_command, laser off: it answers a frame '
+                f'{WATCHDOG_FRAMES - 1} or more frames before the last', throttle_duration_sec=2.0)
+            self.laser.reject()
+            return
         self.targets = np.array(targets)
-        self.laser.command(self.frames)
+        self.laser.command(frame)
+
+    def _answered_frame(self, stamp):
+        """The newest frame stamped at or before `stamp`; the last frame for an unstamped
+        command or one stamped after it; None for one older than the recent frames (stale)."""
+        t = stamp_ns(stamp)
+        if t == 0 or not self._recent or t >= self._recent[-1][0]:
+            return self.frames
+        for frame_stamp, frame in reversed(self._recent):
+            if frame_stamp <= t:
+                return frame
+        return None
 
     def _on_laser(self, msg):
         self.laser.request(msg.data, self.frames)
@@ -166,6 +193,7 @@ class SimNode(Node):
         self.frames += 1
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=T.CAMERA_FRAME)
         self.image_pub.publish(encode(self.frame.image, header))
+        self._recent.append((stamp_ns(header.stamp), self.frames))
         js = JointState(header=Header(stamp=header.stamp), name=list(K.JOINT_NAMES))
         js.position = [float(v) for v in self.frame.joints]
         js.velocity = [float(v) for v in self.frame.velocities]
