@@ -170,12 +170,17 @@ def test_a_nan_target_switches_the_laser_off_at_once(link):
 
 def test_laser_stays_off_until_a_fresh_laser_command(link):
     link.handshake()
-    drive(link, [0.0, 0.0], True, 0.1)
-    assert telemetry(link, 1.0, lambda t: not t.laser) is not None    # tripped
-    seen = drive(link, [0.0, 0.0], False, 0.1)[-1:]                     # joints alone...
-    link.send(P.JointTargets([0.0, 0.0]))
+    lit = drive(link, [0.0, 0.0], True, 5.0, until=lambda t: t.laser)[-1]
+    assert lit.laser
+    tripped = telemetry(link, 1.0, lambda t: t.watchdog_trips > lit.watchdog_trips)
+    assert tripped is not None and not tripped.laser
+    link.send(P.JointTargets([0.0, 0.0]))                              # joints alone...
     t = telemetry(link, 1.0, lambda t: not t.faults & P.FAULT_WATCHDOG)
-    assert t is not None and not t.laser and not any(s.laser for s in seen)
+    assert t is not None and not t.laser
+    for _ in range(3):                                                  # ...keep it dark
+        link.send(P.JointTargets([0.0, 0.0]))
+        t = telemetry(link, 1.0, lambda f: f.time_ms > t.time_ms)
+        assert t is not None and not t.laser
     link.send(P.Laser(True))                                            # ...then a fresh LASER on
     assert telemetry(link, 1.0, lambda t: t.laser) is not None
 
