@@ -7,8 +7,9 @@ sim_laser.py): the simulated laser is on only while valid commands keep coming w
 watchdog period (200 ms of simulated time, 4 frames); a bad or stale command switches it off
 until a new /rlp/laser true follows fresh commands. A command answers the frame whose stamp it
 carries (policy_node stamps each with its image's): one answering a frame too old to keep the
-next one lit (3 or more frames before the last) is stale, refused though it arrived just now. An unstamped
-command, or one stamped after the last frame, answers the last frame (its arrival).
+next one lit (3 or more frames before the last) is stale, refused though it arrived just now.
+An unstamped command, or one stamped after the last frame, answers the last frame (its
+arrival).
 
 /rlp/start (std_srvs/Trigger) begins an episode: a new scene drawn with the current
 parameters and the `seed` parameter if it was set since the last start (the first start uses
