@@ -151,6 +151,18 @@ def test_laser_true_alone_or_with_bad_commands_never_lights_the_dot(sim):
     probe.spin_commanding(lambda: lit(probe), list(probe.joints[-1].position), laser=True)
 
 
+def log_rendered(node):
+    """(frame, laser on) of every frame sim_node renders from now on, on its own frame count."""
+    rendered = []
+    step = node.world.step
+
+    def logged_step(targets, laser_on):
+        rendered.append((node.frames + 1, laser_on))
+        return step(targets, laser_on)
+    node.world.step = logged_step
+    return rendered
+
+
 def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
     """Frame n's command keeps the dot in frames n+1 .. n+3; frame n+4 is dark: 200 ms of
     simulated time, inside the 250 ms rule. The laser request goes on; commands stop. Checked
@@ -158,13 +170,7 @@ def test_watchdog_darkens_the_dot_200_ms_after_the_last_command(sim):
     node, probe = sim
     here = list(probe.joints[-1].position)
     probe.spin_commanding(lambda: lit(probe), here, laser=True)
-    rendered = []                               # (frame, laser on), as sim_node renders them
-    step = node.world.step
-
-    def logged_step(targets, laser_on):
-        rendered.append((node.frames + 1, laser_on))
-        return step(targets, laser_on)
-    node.world.step = logged_step
+    rendered = log_rendered(node)
     trips = node.laser.watchdog_trips
     seen = len(probe.images)
     probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=True)
@@ -190,13 +196,7 @@ def test_a_command_answering_an_old_frame_is_stale_and_darkens_the_dot(sim):
     old = probe.images[-1].header.stamp
     seen = len(probe.images)
     probe.spin_commanding(lambda: len(probe.images) >= seen + 3, here, laser=True)
-    rendered = []                               # (frame, laser on), as sim_node renders them
-    step = node.world.step
-
-    def logged_step(targets, laser_on):
-        rendered.append((node.frames + 1, laser_on))
-        return step(targets, laser_on)
-    node.world.step = logged_step
+    rendered = log_rendered(node)
     stale = node.stale_commands
     probe.spin_commanding(lambda: node.stale_commands > stale, [0.3, 0.2], laser=True, stamp=old)
     arrived = node.frames                       # the first stale command came by this frame
